@@ -1,0 +1,115 @@
+"""Robot parameters: one validated, immutable object shared by ``model`` and ``geometry``.
+
+The paper's text gives no prototype dimensions (its figures are lost). The defaults below are
+assumptions, chosen so that the paper's own claim holds in the model: one group inflated to
+about 40 kPa bends the platform to about 60 degrees.
+
+Derivation of the default radius. With eqs. (1)-(3), ``L_i = L - R*alpha*cos(theta + phi_i)``,
+so ``sum_{i<j} (L_i - L_j)^2 = (9/2) R^2 alpha^2``. One group elongated by ``dL`` relative
+to the other two gives ``2 dL^2`` on the left, hence ``alpha = 2 dL / (3 R)``. The paper's law
+(Section III, after eq. (4)) gives ``dL(40) - dL(0) = 60.07 mm``; the constant term cancels in
+the difference because the un-inflated groups carry it too. ``alpha = 60 deg`` then needs
+``R = 2 * 60.07 / (3 * pi/3) = 38.2 mm``; we take ``R = 38 mm`` (60.4 deg at 40 kPa).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+def _require_finite_positive(name: str, value: float) -> None:
+    if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
+        raise ValueError(f"{name} = {value!r} is not allowed: must be a finite number > 0")
+
+
+@dataclass(frozen=True)
+class PressureLaw:
+    """Pressure-elongation law of one FAE: ``dL(P) = sum_k c_k P^k`` (P in kPa, dL in mm).
+
+    Default: the paper's empirical fit (section III, between eqs. (4) and (5)),
+    ``dL = -0.0161 P^2 + 2.1458 P + 1.1636``, with the elongation of the whole FAE (the
+    index ``i`` of the paper's law is the group, all FAUs of a group share one pressure).
+
+    ``coefficients_mm`` holds ``(c0, c1, c2, ...)`` in ascending powers of P.
+    The valid range is ``[min_pressure_kpa, max_pressure_kpa]``; by default it ends at the
+    law's maximum, ``P* = -c1 / (2 c2) = 66.64 kPa``, beyond which the fit would predict a
+    shortening under rising pressure. ``zero_offset`` decides how the fit's nonzero value at
+    P = 0 (1.1636 mm) is used: ``True`` (default) subtracts it, so ``dL(0) = 0`` and the
+    rest length is the un-pressurized length. Attitudes depend only on length differences,
+    where the offset cancels either way.
+    """
+
+    coefficients_mm: tuple[float, ...] = (1.1636, 2.1458, -0.0161)
+    min_pressure_kpa: float = 0.0
+    max_pressure_kpa: float | None = None
+    zero_offset: bool = True
+
+    def __post_init__(self) -> None:
+        coeffs = tuple(float(c) for c in self.coefficients_mm)
+        if len(coeffs) < 2 or not all(math.isfinite(c) for c in coeffs):
+            raise ValueError(
+                f"coefficients_mm = {self.coefficients_mm!r} is not allowed: "
+                "need at least 2 finite coefficients (c0, c1, ...)"
+            )
+        object.__setattr__(self, "coefficients_mm", coeffs)
+        if self.max_pressure_kpa is None:
+            object.__setattr__(self, "max_pressure_kpa", self._default_max())
+        lo, hi = float(self.min_pressure_kpa), float(self.max_pressure_kpa)
+        if not (math.isfinite(lo) and math.isfinite(hi) and 0.0 <= lo < hi):
+            raise ValueError(
+                f"pressure range [{lo}, {hi}] kPa is not allowed: need 0 <= min < max, finite"
+            )
+        derivative = np.polynomial.polynomial.polyder(coeffs)
+        grid = np.linspace(lo, hi, 257)
+        if np.any(np.polynomial.polynomial.polyval(grid, derivative) < -1e-12):
+            raise ValueError(
+                f"coefficients_mm = {coeffs} are not monotonic increasing on "
+                f"[{lo}, {hi}] kPa: the law must be invertible on its valid range"
+            )
+
+    def _default_max(self) -> float:
+        """End of the valid range: the law's first maximum on P > 0, else 100 kPa."""
+        derivative = np.polynomial.polynomial.polyder(self.coefficients_mm)
+        roots = np.polynomial.polynomial.polyroots(derivative) if len(derivative) > 1 else []
+        positive = sorted(r.real for r in np.atleast_1d(roots) if abs(r.imag) < 1e-12 and r.real > 0)
+        return float(positive[0]) if positive else 100.0
+
+
+@dataclass(frozen=True)
+class RobotParameters:
+    """Geometry and actuation of the parallel soft robot (assumed defaults, see module doc).
+
+    Attributes:
+        radius_mm: R, radius of the circle carrying the FAE centres on both platforms (mm).
+        fae_rest_length_mm: central length of one FAE at P = 0 (mm); three FAUs of 25 mm.
+        faus_per_fae: number of independently pressurized FAUs (layers) per FAE.
+        fae_diameter_mm: D, the FAE's (cavity) diameter used by the statics, eqs. (10)-(26) (mm).
+        law: pressure-elongation law of one FAE.
+    """
+
+    radius_mm: float = 38.0
+    fae_rest_length_mm: float = 75.0
+    faus_per_fae: int = 3
+    fae_diameter_mm: float = 30.0
+    law: PressureLaw = field(default_factory=PressureLaw)
+
+    def __post_init__(self) -> None:
+        _require_finite_positive("radius_mm", self.radius_mm)
+        _require_finite_positive("fae_rest_length_mm", self.fae_rest_length_mm)
+        _require_finite_positive("fae_diameter_mm", self.fae_diameter_mm)
+        if not (isinstance(self.faus_per_fae, int) and 1 <= self.faus_per_fae <= 20):
+            raise ValueError(
+                f"faus_per_fae = {self.faus_per_fae!r} is not allowed: integer in [1, 20]"
+            )
+        if self.fae_diameter_mm >= math.sqrt(3.0) * self.radius_mm:
+            raise ValueError(
+                f"fae_diameter_mm = {self.fae_diameter_mm} with radius_mm = {self.radius_mm}: "
+                f"neighbouring FAEs would overlap; need fae_diameter_mm < sqrt(3)*radius_mm "
+                f"= {math.sqrt(3.0) * self.radius_mm:.3f}"
+            )
+
+
+DEFAULT_PARAMETERS = RobotParameters()
