@@ -1,0 +1,5 @@
+"""Total-Lagrangian hyperelastic FEA on scikit-fem: Yeoh silicone, mixed u/p, follower pressure.
+
+Knows nothing of robots in its core: it reads tagged meshes (``geometry`` writes them) or
+builds its own verification geometries. Units: mm, N, MPa (= N/mm^2), s.
+"""

@@ -1,0 +1,5 @@
+"""Material models' parameters, the material library and material fitting."""
+
+from fea.materials.spec import LinearElasticMaterial, Material, YeohMaterial
+
+__all__ = ["LinearElasticMaterial", "Material", "YeohMaterial"]
