@@ -9,8 +9,8 @@ Contract for handlers (``args.handler``):
   object on stdout, otherwise as indented ``key: value`` lines;
 - raise ``ValueError`` for bad user input, with a message that names the flag or key, the
   value given and what is allowed: printed as one line, exit code 2, no traceback;
-- raise :class:`CommandFailed` (or any ``RuntimeError``) for a run that started but could not
-  finish (a failed solve, a lost rig): one line, exit code 1.
+- raise ``RuntimeError`` for a run that started but could not finish (a failed solve, a lost
+  rig): one line, exit code 1.
 
 Progress and live status go to stderr so that stdout stays machine-readable.
 """
@@ -35,10 +35,6 @@ GROUPS: dict[str, tuple[str, str]] = {
 
 #: Top-level commands owned by ``validation`` itself (registered by ``validation.commands``).
 VALIDATION_MODULE = "validation.commands"
-
-
-class CommandFailed(RuntimeError):
-    """A command started but could not finish; the message says why (exit code 1)."""
 
 
 class OneLineErrorParser(argparse.ArgumentParser):

@@ -1,4 +1,4 @@
-"""Top-level commands owned by ``validation``: ``pasoro verify``, ``pasoro report``, ``pasoro sweep``.
+"""Top-level commands owned by ``validation``: ``pasoro verify``, ``report``, ``sweep``.
 
 Not implemented yet (later issues); registered so ``pasoro --help`` shows the map.
 """
