@@ -10,6 +10,10 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from fea.materials.stability import StabilityReport
 
 
 def _check(name: str, value: float | None, low: float, allow_equal: bool, what: str) -> None:
@@ -53,6 +57,25 @@ class YeohMaterial:
     def shear_modulus_mpa(self) -> float:
         """Initial shear modulus mu0 = 2 C10 (MPa)."""
         return 2.0 * self.c10_mpa
+
+    @property
+    def youngs_modulus_mpa(self) -> float:
+        """Small-strain Young's modulus E = 6 C10 (MPa), incompressible (nu = 1/2)."""
+        return 6.0 * self.c10_mpa
+
+    def check_stability(
+        self, stretch_min: float = 0.5, stretch_max: float = 3.0
+    ) -> StabilityReport:
+        """Drucker and tangent stability over ``[stretch_min, stretch_max]`` (all test modes).
+
+        See :func:`fea.materials.stability.check_stability`; call ``.raise_if_unstable()`` on
+        the result to turn an instability into a ValueError naming the mode and stretch.
+        """
+        from fea.materials.stability import check_stability
+
+        return check_stability(
+            self.c10_mpa, self.c20_mpa, self.c30_mpa, stretch_min, stretch_max, name=self.name
+        )
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,417 @@
+"""TOML case files for ``pasoro fea run``, validated with pydantic.
+
+A case file alone defines a run (units at this edge: mm, kPa, degrees)::
+
+    [geometry]          # kind = "thick_cylinder" | "thick_sphere" | "block" | "mesh"
+    kind = "thick_cylinder"
+    inner_radius_mm = 5.0
+    outer_radius_mm = 10.0
+    [mesh]              # built-in geometries only
+    size_mm = 1.0
+    order = 2
+    [material]          # model = "yeoh" (c10_mpa, c20_mpa, c30_mpa) | "linear_elastic",
+    model = "yeoh"      # or name = "<library entry>"; incompressible = true or bulk_modulus_mpa
+    c10_mpa = 0.011
+    c20_mpa = 0.0002
+    incompressible = true
+    [load]
+    cavity_pressure_kpa = 9.53   # final value (thick_cylinder / thick_sphere: on "inner")
+    steps = 10                   # initial number of load steps
+    [solver]            # optional
+    formulation = "auto"
+    [output]            # optional
+    vtu = true
+
+``block``: ``lengths_mm = [Lx, Ly, Lz]`` (or ``[Lx, Ly]``: plane strain), and in ``[load]``
+``mode = "uniaxial" | "equibiaxial" | "pure_shear"`` with ``stretch`` (the stretch of x, or of
+x and y for equibiaxial, applied through prescribed displacements of the faces).
+``mesh``: ``file = "robot.msh"`` (relative to the case file), ``analysis = "3d" |
+"plane_strain" | "axisymmetric"``; loads are ``[[load.cavity]]`` tables (``boundary``,
+``pressure_kpa``) and supports ``[[constraint]]`` tables (``kind = "fixed"`` with
+``boundary``, ``components = ["x", "y", "z"]``, ``displacement_mm``; or ``kind =
+"rotation"`` with ``boundary``, ``axis``, ``point_mm``, ``angle_deg``); per-subdomain
+materials as ``[material.subdomain.<name>]`` tables overriding ``[material]``.
+
+Unknown keys and out-of-range values are errors naming the key, e.g.
+``material.c10_mpa = -1 is not allowed: must be > 0``.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+from fea.materials import LinearElasticMaterial, Material, YeohMaterial
+
+GeometryKind = Literal["thick_cylinder", "thick_sphere", "block", "mesh"]
+COMPONENTS = {"x": 0, "y": 1, "z": 2, "r": 0}
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class GeometrySpec(_Strict):
+    kind: GeometryKind
+    inner_radius_mm: Annotated[float, Field(gt=0, allow_inf_nan=False)] | None = None
+    outer_radius_mm: Annotated[float, Field(gt=0, allow_inf_nan=False)] | None = None
+    lengths_mm: list[Annotated[float, Field(gt=0, allow_inf_nan=False)]] | None = None
+    file: str | None = None
+    analysis: Literal["3d", "plane_strain", "axisymmetric"] | None = None
+
+    @model_validator(mode="after")
+    def _keys_of_kind(self) -> GeometrySpec:
+        allowed = {
+            "thick_cylinder": {"inner_radius_mm", "outer_radius_mm"},
+            "thick_sphere": {"inner_radius_mm", "outer_radius_mm"},
+            "block": {"lengths_mm"},
+            "mesh": {"file", "analysis"},
+        }[self.kind]
+        required = {
+            "thick_cylinder": {"inner_radius_mm", "outer_radius_mm"},
+            "thick_sphere": {"inner_radius_mm", "outer_radius_mm"},
+            "block": set(),
+            "mesh": {"file"},
+        }[self.kind]
+        for key in ("inner_radius_mm", "outer_radius_mm", "lengths_mm", "file", "analysis"):
+            value = getattr(self, key)
+            if value is not None and key not in allowed:
+                raise _KeyError(key, value, f"not a key of geometry.kind = {self.kind!r}")
+            if value is None and key in required:
+                raise _KeyError(key, None, f"required for geometry.kind = {self.kind!r}")
+        if self.kind in ("thick_cylinder", "thick_sphere"):
+            if not self.outer_radius_mm > self.inner_radius_mm:
+                raise _KeyError(
+                    "outer_radius_mm",
+                    self.outer_radius_mm,
+                    f"must be > geometry.inner_radius_mm = {self.inner_radius_mm}",
+                )
+        if self.lengths_mm is not None and len(self.lengths_mm) not in (2, 3):
+            raise _KeyError("lengths_mm", self.lengths_mm, "give 2 (plane strain) or 3 lengths")
+        return self
+
+
+class MeshSpec(_Strict):
+    size_mm: Annotated[float, Field(gt=0, allow_inf_nan=False)]
+    order: Literal[1, 2] = 2
+
+
+class MaterialSpec(_Strict):
+    model: Literal["yeoh", "linear_elastic"] | None = None
+    name: str | None = None
+    c10_mpa: Annotated[float, Field(gt=0, allow_inf_nan=False)] | None = None
+    c20_mpa: Annotated[float, Field(allow_inf_nan=False)] | None = None
+    c30_mpa: Annotated[float, Field(allow_inf_nan=False)] | None = None
+    incompressible: bool | None = None
+    bulk_modulus_mpa: Annotated[float, Field(gt=0, allow_inf_nan=False)] | None = None
+    youngs_modulus_mpa: Annotated[float, Field(gt=0, allow_inf_nan=False)] | None = None
+    poisson_ratio: Annotated[float, Field(gt=-1, lt=0.5)] | None = None
+    subdomain: dict[str, MaterialSpec] | None = None
+
+    @model_validator(mode="after")
+    def _consistent(self) -> MaterialSpec:
+        coefficients = ("c10_mpa", "c20_mpa", "c30_mpa")
+        elastic = ("youngs_modulus_mpa", "poisson_ratio")
+        if self.name is not None:
+            for key in (*coefficients, *elastic, "model"):
+                if getattr(self, key) is not None:
+                    raise _KeyError(key, getattr(self, key), "not allowed together with name")
+        elif self.model is None:
+            raise _KeyError("model", None, "give model = 'yeoh' | 'linear_elastic' or a name")
+        elif self.model == "yeoh":
+            if self.c10_mpa is None:
+                raise _KeyError("c10_mpa", None, "required for model = 'yeoh'")
+            for key in elastic:
+                if getattr(self, key) is not None:
+                    raise _KeyError(key, getattr(self, key), "not a key of model = 'yeoh'")
+            if self.incompressible is None and self.bulk_modulus_mpa is None:
+                raise _KeyError(
+                    "incompressible", None, "give incompressible = true or bulk_modulus_mpa"
+                )
+        else:
+            if self.youngs_modulus_mpa is None:
+                raise _KeyError("youngs_modulus_mpa", None, "required for 'linear_elastic'")
+            for key in (*coefficients, "incompressible", "bulk_modulus_mpa"):
+                if getattr(self, key) is not None:
+                    raise _KeyError(key, getattr(self, key), "not a key of 'linear_elastic'")
+        if self.incompressible and self.bulk_modulus_mpa is not None:
+            raise _KeyError(
+                "bulk_modulus_mpa", self.bulk_modulus_mpa, "not allowed with incompressible = true"
+            )
+        if self.incompressible is False and self.bulk_modulus_mpa is None and self.name is None:
+            raise _KeyError("bulk_modulus_mpa", None, "required with incompressible = false")
+        return self
+
+
+class CavityLoad(_Strict):
+    boundary: str
+    pressure_kpa: Annotated[float, Field(allow_inf_nan=False)]
+
+
+class LoadSpec(_Strict):
+    cavity_pressure_kpa: Annotated[float, Field(allow_inf_nan=False)] | None = None
+    cavity: list[CavityLoad] | None = None
+    mode: Literal["uniaxial", "equibiaxial", "pure_shear"] | None = None
+    stretch: Annotated[float, Field(gt=0.2, lt=10.0)] | None = None
+    steps: Annotated[int, Field(ge=1, le=10000)] = 10
+
+
+class FixedConstraint(_Strict):
+    kind: Literal["fixed"] = "fixed"
+    boundary: str
+    components: list[Literal["x", "y", "z", "r"]] = Field(default_factory=lambda: ["x", "y", "z"])
+    displacement_mm: Annotated[float, Field(allow_inf_nan=False)] = 0.0
+
+
+class RotationConstraint(_Strict):
+    kind: Literal["rotation"]
+    boundary: str
+    axis: Annotated[list[float], Field(min_length=3, max_length=3)]
+    point_mm: Annotated[list[float], Field(min_length=3, max_length=3)]
+    angle_deg: Annotated[float, Field(ge=-180, le=180)]
+
+    @model_validator(mode="after")
+    def _axis_nonzero(self) -> RotationConstraint:
+        if math.hypot(*self.axis) == 0.0:
+            raise _KeyError("axis", self.axis, "must be a non-zero vector")
+        return self
+
+
+class SolverSpec(_Strict):
+    formulation: Literal["auto", "mixed", "displacement"] = "auto"
+    max_newton_iterations: Annotated[int, Field(ge=1, le=200)] = 25
+    tolerance: Annotated[float, Field(gt=0, lt=1e-2)] = 1e-8
+    linear_solver: Literal["auto", "pardiso", "superlu"] = "auto"
+
+
+class OutputSpec(_Strict):
+    vtu: bool = True
+    png: bool = True
+    every_step: bool = True
+
+
+class Case(_Strict):
+    """A validated case file. ``base_dir``: the case file's folder (mesh files are relative)."""
+
+    geometry: GeometrySpec
+    mesh: MeshSpec | None = None
+    material: MaterialSpec
+    load: LoadSpec
+    constraint: list[Annotated[FixedConstraint | RotationConstraint, Field(discriminator="kind")]]
+    solver: SolverSpec = SolverSpec()
+    output: OutputSpec = OutputSpec()
+    base_dir: str = "."
+
+    @model_validator(mode="after")
+    def _sections_of_kind(self) -> Case:
+        kind = self.geometry.kind
+        if kind == "mesh":
+            if self.mesh is not None:
+                raise _KeyError("mesh", "{...}", "the mesh comes from geometry.file", section="")
+            if self.load.cavity_pressure_kpa is not None:
+                raise _KeyError(
+                    "cavity_pressure_kpa",
+                    self.load.cavity_pressure_kpa,
+                    "use [[load.cavity]] tables (boundary, pressure_kpa) for a mesh",
+                    section="load",
+                )
+            if not self.load.cavity and not self.constraint:
+                raise _KeyError("cavity", None, "a mesh case needs [[load.cavity]]", "load")
+        else:
+            if self.mesh is None:
+                raise _KeyError("mesh", None, "required for built-in geometries", section="")
+            if self.constraint:
+                raise _KeyError(
+                    "constraint",
+                    "[...]",
+                    f"geometry.kind = {kind!r} sets its own symmetry supports",
+                    section="",
+                )
+            if self.load.cavity is not None:
+                raise _KeyError("cavity", "[...]", "only for geometry.kind = 'mesh'", "load")
+        if kind in ("thick_cylinder", "thick_sphere"):
+            if self.load.cavity_pressure_kpa is None:
+                raise _KeyError("cavity_pressure_kpa", None, f"required for {kind}", "load")
+            for key in ("mode", "stretch"):
+                if getattr(self.load, key) is not None:
+                    raise _KeyError(key, getattr(self.load, key), "only for 'block'", "load")
+        if kind == "block":
+            for key in ("mode", "stretch"):
+                if getattr(self.load, key) is None:
+                    raise _KeyError(key, None, "required for geometry.kind = 'block'", "load")
+            if self.load.cavity_pressure_kpa is not None:
+                raise _KeyError("cavity_pressure_kpa", self.load.cavity_pressure_kpa,
+                                "not for 'block' (use mode and stretch)", "load")
+            if len(self.block_lengths_mm) == 2 and self.load.mode != "pure_shear":
+                raise _KeyError(
+                    "mode",
+                    self.load.mode,
+                    "a plane-strain (2-length) block allows only 'pure_shear' (lambda_z = 1)",
+                    "load",
+                )
+        if self.mesh is not None and kind != "block":
+            wall = self.geometry.outer_radius_mm - self.geometry.inner_radius_mm
+            if self.mesh.size_mm > wall:
+                raise _KeyError(
+                    "size_mm", self.mesh.size_mm, f"must be <= the wall thickness {wall:g} mm",
+                    "mesh",
+                )
+        if kind == "block" and self.mesh.size_mm > min(self.block_lengths_mm):
+            raise _KeyError(
+                "size_mm", self.mesh.size_mm,
+                f"must be <= the smallest block length {min(self.block_lengths_mm):g} mm", "mesh",
+            )
+        return self
+
+    @property
+    def block_lengths_mm(self) -> tuple[float, ...]:
+        return tuple(self.geometry.lengths_mm or (1.0, 1.0, 1.0))
+
+    @property
+    def mesh_file(self) -> Path:
+        return (Path(self.base_dir) / str(self.geometry.file)).resolve()
+
+
+class _KeyError(ValueError):
+    """A validation failure that knows the key (pydantic prefixes its section)."""
+
+    def __init__(self, key: str, value: Any, why: str, section: str | None = None) -> None:
+        self.key, self.value, self.why, self.section = key, value, why, section
+        super().__init__(why)
+
+
+_MESSAGES = {
+    "greater_than": lambda c: f"must be > {c['gt']}",
+    "greater_than_equal": lambda c: f"must be >= {c['ge']}",
+    "less_than": lambda c: f"must be < {c['lt']}",
+    "less_than_equal": lambda c: f"must be <= {c['le']}",
+    "literal_error": lambda c: f"must be one of {c['expected']}",
+    "extra_forbidden": lambda c: "unknown key",
+    "missing": lambda c: "required key is missing",
+    "finite_number": lambda c: "must be a finite number",
+    "float_parsing": lambda c: "must be a number",
+    "float_type": lambda c: "must be a number",
+    "int_type": lambda c: "must be an integer",
+    "int_parsing": lambda c: "must be an integer",
+    "int_from_float": lambda c: "must be an integer",
+    "bool_type": lambda c: "must be true or false",
+    "bool_parsing": lambda c: "must be true or false",
+    "string_type": lambda c: "must be a string",
+    "list_type": lambda c: "must be a list",
+    "too_short": lambda c: f"must have at least {c.get('min_length')} items",
+    "too_long": lambda c: f"must have at most {c.get('max_length')} items",
+    "model_type": lambda c: "must be a table",
+    "union_tag_invalid": lambda c: f"kind must be one of {c.get('expected_tags')}",
+    "union_tag_not_found": lambda c: "needs kind",
+}
+
+
+def _format(value: Any) -> str:
+    if isinstance(value, dict):
+        return "{...}"
+    if isinstance(value, str):
+        return repr(value)
+    return str(value)
+
+
+def _explain(exc: ValidationError) -> str:
+    """One line naming the key, its value and what is allowed (the first error)."""
+    err = exc.errors()[0]
+    loc = [str(p) for p in err["loc"] if not str(p).startswith(("function-after", "tagged-"))]
+    loc = [p for p in loc if p not in ("fixed", "rotation")]
+    ctx = err.get("ctx") or {}
+    cause = ctx.get("error")
+    if isinstance(cause, _KeyError):
+        section = cause.section if cause.section is not None else ".".join(loc)
+        key = f"{section}.{cause.key}" if section else cause.key
+        value = "(missing)" if cause.value is None else _format(cause.value)
+        if cause.value is None:
+            return f"{key} is missing: {cause.why}"
+        return f"{key} = {value} is not allowed: {cause.why}"
+    key = ".".join(loc) if loc else "case"
+    why = _MESSAGES.get(err["type"], lambda c: err["msg"])(ctx)
+    if err["type"] == "missing":
+        return f"{key} is missing: required key"
+    if err["type"] == "extra_forbidden":
+        return f"{key} is not allowed: unknown key"
+    return f"{key} = {_format(err.get('input'))} is not allowed: {why}"
+
+
+def parse_case(data: dict[str, Any], base_dir: str | Path = ".") -> Case:
+    """Validate a case given as a dict (the parsed TOML); ``ValueError`` naming the key."""
+    data = dict(data)
+    constraints = data.get("constraint", [])
+    if isinstance(constraints, list):  # kind defaults to "fixed" (pydantic needs the tag)
+        constraints = [
+            {"kind": "fixed", **c} if isinstance(c, dict) else c for c in constraints
+        ]
+    data["constraint"] = constraints
+    if "base_dir" in data:
+        raise ValueError("base_dir is not allowed: unknown key")
+    try:
+        return Case.model_validate({**data, "base_dir": str(base_dir)})
+    except ValidationError as exc:
+        raise ValueError(_explain(exc)) from None
+
+
+def load_case(path: str | Path) -> Case:
+    """Read and validate a TOML case file."""
+    path = Path(path)
+    if not path.is_file():
+        raise ValueError(f"CASE = {str(path)!r} is not allowed: no such file")
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as exc:
+        raise ValueError(f"CASE = {str(path)!r} is not valid TOML: {exc}") from None
+    return parse_case(data, base_dir=path.parent)
+
+
+def build_material(spec: MaterialSpec) -> Material:
+    """The solver's material object for one ``[material]`` table (library entry or explicit)."""
+    from dataclasses import replace
+
+    if spec.name is not None:
+        from fea.materials.library import get_material
+
+        try:
+            material = get_material(spec.name)
+        except ValueError as exc:
+            raise ValueError(f"material.name = {spec.name!r} is not allowed: {exc}") from None
+        if isinstance(material, YeohMaterial):
+            if spec.incompressible:
+                material = replace(material, bulk_modulus_mpa=None)
+            if spec.bulk_modulus_mpa is not None:
+                material = replace(material, bulk_modulus_mpa=spec.bulk_modulus_mpa)
+        return material
+    if spec.model == "yeoh":
+        return YeohMaterial(
+            c10_mpa=float(spec.c10_mpa),
+            c20_mpa=float(spec.c20_mpa or 0.0),
+            c30_mpa=float(spec.c30_mpa or 0.0),
+            bulk_modulus_mpa=spec.bulk_modulus_mpa,
+        )
+    return LinearElasticMaterial(
+        youngs_modulus_mpa=float(spec.youngs_modulus_mpa),
+        poisson_ratio=0.3 if spec.poisson_ratio is None else float(spec.poisson_ratio),
+    )
+
+
+def build_materials(spec: MaterialSpec, subdomain_names: list[str]) -> dict[str, Material]:
+    """Subdomain -> material: ``{"*": default}`` unless ``[material.subdomain.X]`` overrides."""
+    default = build_material(spec)
+    if not spec.subdomain:
+        return {"*": default}
+    unknown = sorted(set(spec.subdomain) - set(subdomain_names))
+    if unknown:
+        raise ValueError(
+            f"material.subdomain.{unknown[0]} is not allowed: the mesh has subdomains "
+            f"{sorted(subdomain_names)}"
+        )
+    return {
+        name: build_material(spec.subdomain[name]) if name in spec.subdomain else default
+        for name in subdomain_names
+    }

@@ -1,0 +1,200 @@
+"""Constitutive law: Yeoh isochoric energy plus a volumetric part, vectorized over points.
+
+All functions take the deformation gradient ``F`` with shape ``(..., 3, 3)`` (any leading
+shape, typically ``(elements, quadrature points)``; 2D analyses embed F in 3D: plane strain
+``F33 = 1``, axisymmetric ``F33 = 1 + u_r / R``) and material parameters broadcastable to the
+leading shape. Stress is the first Piola-Kirchhoff ``P = dW/dF`` (MPa) and the tangent
+``A[..., i, J, k, L] = dP_iJ / dF_kL`` (MPa), major-symmetric.
+
+Energy (paper section V, Yeoh ref. [29]), with ``I1bar = J^(-2/3) tr(F^T F)``::
+
+    W = C10 (I1bar-3) + C20 (I1bar-3)^2 + C30 (I1bar-3)^3  +  U(J)
+
+* displacement formulation: ``U(J) = K/2 (J-1)^2``;
+* mixed u/p (Perturbed Lagrangian): ``U`` is replaced by ``-p (J-1) - p^2 / (2K)`` with the
+  hydrostatic pressure ``p`` (positive in compression, Cauchy ``sigma = dev - p I``) as an
+  independent field; stationarity in p gives ``p = -K (J-1) = -U'(J)``, and ``1/K = 0``
+  enforces ``J = 1`` exactly (incompressible).
+
+The stiff spring-coil material (``LinearElasticMaterial``) is used as a compressible
+neo-Hooke solid ``W = mu/2 (I1bar-3) + K/2 (J-1)^2`` (Yeoh with C10 = mu/2, C20 = C30 = 0),
+whose small-strain limit is isotropic linear elasticity with the given E and nu.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from fea.materials import LinearElasticMaterial, Material, YeohMaterial
+
+
+@dataclass(frozen=True)
+class MaterialFields:
+    """Per-element Yeoh parameters (MPa); ``inv_bulk = 1/K`` (0 for incompressible)."""
+
+    c10: np.ndarray
+    c20: np.ndarray
+    c30: np.ndarray
+    inv_bulk: np.ndarray
+
+    @property
+    def incompressible(self) -> np.ndarray:
+        return self.inv_bulk == 0.0
+
+    def at_points(self) -> MaterialFields:
+        """View with a trailing axis so parameters broadcast over (elements, points)."""
+        return MaterialFields(*(a[:, None] for a in (self.c10, self.c20, self.c30, self.inv_bulk)))
+
+
+def yeoh_parameters(material: Material) -> tuple[float, float, float, float]:
+    """(C10, C20, C30, 1/K) in MPa of a material; LinearElasticMaterial -> neo-Hooke."""
+    if isinstance(material, YeohMaterial):
+        k = material.bulk_modulus_mpa
+        inv_k = 0.0 if k is None else 1.0 / k
+        return material.c10_mpa, material.c20_mpa, material.c30_mpa, inv_k
+    if isinstance(material, LinearElasticMaterial):
+        return 0.5 * material.shear_modulus_mpa, 0.0, 0.0, 1.0 / material.bulk_modulus_mpa
+    raise ValueError(
+        f"materials value {material!r} is not allowed: must be a YeohMaterial or "
+        "LinearElasticMaterial"
+    )
+
+
+def material_fields(
+    materials: dict[str, Material], subdomains: dict[str, np.ndarray], n_elements: int
+) -> MaterialFields:
+    """Per-element parameter arrays from ``{subdomain name or "*": material}``.
+
+    ``"*"`` covers every element not named by another key. Raises ValueError for unknown
+    subdomain names, overlapping subdomains, or elements without a material.
+    """
+    if not materials:
+        raise ValueError("materials = {} is not allowed: give at least one material ('*': ...)")
+    params = np.full((4, n_elements), np.nan)
+    if "*" in materials:
+        params[:] = np.array(yeoh_parameters(materials["*"]))[:, None]
+    assigned = np.zeros(n_elements, dtype=bool)
+    for name, material in materials.items():
+        if name == "*":
+            continue
+        if name not in subdomains:
+            raise ValueError(
+                f"materials key {name!r} is not allowed: not a subdomain of the region "
+                f"(available: {sorted(subdomains)} or '*')"
+            )
+        elements = np.asarray(subdomains[name], dtype=np.int64)
+        if elements.size and (elements.min() < 0 or elements.max() >= n_elements):
+            raise ValueError(
+                f"subdomains[{name!r}] has element indices outside 0..{n_elements - 1}"
+            )
+        if assigned[elements].any():
+            raise ValueError(
+                f"materials key {name!r} is not allowed: its subdomain overlaps another one"
+            )
+        assigned[elements] = True
+        params[:, elements] = np.array(yeoh_parameters(material))[:, None]
+    missing = np.flatnonzero(np.isnan(params[0]))
+    if missing.size:
+        raise ValueError(
+            f"materials = {sorted(materials)} is not allowed: {missing.size} elements (first: "
+            f"{missing[0]}) have no material; add a '*' entry"
+        )
+    return MaterialFields(*params)
+
+
+def invariants(F: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """J = det F, H = F^-T and I1 = tr(F^T F), for F of shape (..., 3, 3)."""
+    J = np.linalg.det(F)
+    H = np.swapaxes(np.linalg.inv(F), -1, -2)
+    I1 = np.einsum("...ij,...ij->...", F, F)
+    return J, H, I1
+
+
+def _outer(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """(a ⊗ b)_iJkL = a_iJ b_kL."""
+    return a[..., :, :, None, None] * b[..., None, None, :, :]
+
+
+def _cross_outer(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """(a ⊙ b)_iJkL = a_iL b_kJ (the derivative of F^-T: dH_iJ/dF_kL = -H_iL H_kJ)."""
+    return a[..., :, None, None, :] * np.swapaxes(b, -1, -2)[..., None, :, :, None]
+
+
+def yeoh_isochoric(
+    F: np.ndarray,
+    c10: np.ndarray | float,
+    c20: np.ndarray | float,
+    c30: np.ndarray | float,
+    tangent: bool = True,
+    kinematics: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+    """Isochoric Yeoh energy W (MPa), stress P and tangent A (or None).
+
+    dI1bar/dF = J^-2/3 (2F - 2/3 I1 H); d2I1bar/dF2 = J^-2/3 [2 I⊠I - 4/3 (F⊗H + H⊗F)
+    + 4/9 I1 H⊗H + 2/3 I1 H⊙H] with (H⊙H)_iJkL = H_iL H_kJ.
+    """
+    J, H, I1 = invariants(F) if kinematics is None else kinematics
+    jm23 = np.cbrt(J) ** -2
+    x = jm23 * I1 - 3.0
+    W = (c10 + (c20 + c30 * x) * x) * x
+    W1 = c10 + (2.0 * c20 + 3.0 * c30 * x) * x
+    D = jm23[..., None, None] * (2.0 * F - (2.0 / 3.0) * I1[..., None, None] * H)
+    P = np.asarray(W1)[..., None, None] * D
+    if not tangent:
+        return W, P, None
+    W11 = 2.0 * c20 + 6.0 * c30 * x
+    eye = np.eye(3)
+    d2 = 2.0 * np.einsum("ik,JL->iJkL", eye, eye)
+    d2 = d2 - (4.0 / 3.0) * (_outer(F, H) + _outer(H, F))
+    i1 = I1[..., None, None, None, None]
+    d2 = d2 + (4.0 / 9.0) * i1 * _outer(H, H) + (2.0 / 3.0) * i1 * _cross_outer(H, H)
+    A = np.asarray(W11)[..., None, None, None, None] * _outer(D, D)
+    A = A + (np.asarray(W1) * jm23)[..., None, None, None, None] * d2
+    return W, P, A
+
+
+def volumetric_penalty(
+    F: np.ndarray,
+    bulk: np.ndarray | float,
+    tangent: bool = True,
+    kinematics: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+    """U = K/2 (J-1)^2 (MPa), P = K (J-1) J H and A = dP/dF (displacement formulation)."""
+    J, H, _ = invariants(F) if kinematics is None else kinematics
+    dU = bulk * (J - 1.0)
+    U = 0.5 * dU * (J - 1.0)
+    P = (dU * J)[..., None, None] * H
+    if not tangent:
+        return U, P, None
+    hh = _outer(H, H)
+    A = ((bulk * J + dU) * J)[..., None, None, None, None] * hh
+    A = A - (dU * J)[..., None, None, None, None] * _cross_outer(H, H)
+    return U, P, A
+
+
+def pressure_coupling(
+    F: np.ndarray,
+    p: np.ndarray,
+    tangent: bool = True,
+    kinematics: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray | None, np.ndarray]:
+    """Mixed-formulation terms of the energy ``-p (J-1)``.
+
+    Returns (J, P = -p J H, A = dP/dF at fixed p (or None), dP/dp = -J H).
+    """
+    J, H, _ = invariants(F) if kinematics is None else kinematics
+    JH = J[..., None, None] * H
+    P = -p[..., None, None] * JH
+    A = None
+    if tangent:
+        A = (-p * J)[..., None, None, None, None] * (_outer(H, H) - _cross_outer(H, H))
+    return J, P, A, -JH
+
+
+def small_strain_moduli(material: Material) -> tuple[float, float]:
+    """Small-strain (shear modulus mu0 = 2 C10, bulk modulus K or inf) in MPa."""
+    c10, _, _, inv_k = yeoh_parameters(material)
+    return 2.0 * c10, (math.inf if inv_k == 0.0 else 1.0 / inv_k)

@@ -1,0 +1,140 @@
+"""Total-Lagrangian weak forms, vectorized over (elements, quadrature points).
+
+Instead of scikit-fem's generic form assembly (slow with 4th-order tensors), the element
+residuals and tangents are contracted here with numpy from the shape-function data of a
+scikit-fem basis (``basis.basis[i][0].grad``, ``basis.dx``). One kinematic evaluation serves
+the residual and the tangent.
+
+Analyses (``fea.problem.Analysis``):
+
+* ``"3d"``: F = I + Grad u (3x3), weight dV.
+* ``"plane_strain"``: 2D, F embedded in 3D with F33 = 1; weight dA, i.e. per unit thickness
+  (forces in N/mm, areas in mm^2 per mm).
+* ``"axisymmetric"``: x = r, y = z, axis at r = 0; F33 = 1 + u_r / R (hoop stretch), and the
+  virtual hoop strain dF33 = du_r / R. The weight is the FULL ring, dV = 2 pi R dR dZ, so forces
+  and volumes are those of the whole body (reaction force along z in N, cavity volume in mm^3).
+
+The local displacement dofs of an element are indexed (a, c): scalar P2 shape function a and
+component c; ``dofs[e, a, c]`` is the global dof. The first Piola stress P_cI is paired with the
+virtual gradient dF_cI = dphi_a/dX_I delta_c. (plus the hoop term), written here as
+``virtual_contract``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import skfem
+
+from fea.problem import Analysis
+
+
+@dataclass
+class PointData:
+    """P2 displacement shape-function data at the quadrature points of cells or facets.
+
+    Attributes:
+        grad: (e, q, a, dim) reference gradients dphi_a/dX_I (1/mm).
+        value: (e, q, a) shape-function values.
+        hoop: (e, q, a) phi_a / R for the axisymmetric hoop strain, else None.
+        weight: (e, q) integration weights (mm^3, mm^2 per mm, or 2 pi R dA).
+        dofs: (e, a, dim) global displacement dofs.
+        X: (e, q, dim) reference coordinates of the points (mm).
+        normal: (e, q, dim) reference outward unit normal (facets only) or None.
+    """
+
+    grad: np.ndarray
+    value: np.ndarray
+    hoop: np.ndarray | None
+    weight: np.ndarray
+    dofs: np.ndarray
+    X: np.ndarray
+    normal: np.ndarray | None
+
+    @property
+    def dim(self) -> int:
+        return self.grad.shape[-1]
+
+
+def point_data(basis: skfem.AbstractBasis, analysis: Analysis) -> PointData:
+    """Extract the scalar shape-function data of a vector P2 basis (CellBasis or FacetBasis)."""
+    dim = basis.mesh.dim()
+    nbs = basis.Nbfun // dim
+    # ElementVector interleaves components: local dof a*dim + c is component c of function a.
+    first = [basis.basis[a * dim][0] for a in range(nbs)]
+    grad = np.stack([f.grad[0] for f in first]).transpose(2, 3, 0, 1)
+    value = np.stack([f.value[0] for f in first]).transpose(1, 2, 0)
+    X = np.asarray(basis.global_coordinates().value).transpose(1, 2, 0)
+    weight = np.asarray(basis.dx, dtype=float)
+    hoop = None
+    if analysis == "axisymmetric":
+        R = X[..., 0]
+        if np.any(R <= 0.0):
+            raise ValueError(
+                "region.mesh is not allowed for an axisymmetric analysis: quadrature points "
+                "with r <= 0 (the mesh must lie in x = r >= 0)"
+            )
+        hoop = value / R[..., None]
+        weight = weight * (2.0 * np.pi * R)
+    dofs = basis.element_dofs.reshape(nbs, dim, -1).transpose(2, 0, 1)
+    normal = None
+    if hasattr(basis, "normals"):
+        normal = np.asarray(basis.normals).transpose(1, 2, 0)
+    return PointData(grad, value, hoop, weight, np.ascontiguousarray(dofs), X, normal)
+
+
+def deformation_gradient(pd: PointData, u: np.ndarray) -> np.ndarray:
+    """F (e, q, 3, 3) at the points from the global displacement vector u (mm)."""
+    ue = u[pd.dofs]
+    dim = pd.dim
+    F = np.zeros(pd.weight.shape + (3, 3))
+    F[..., :dim, :dim] = np.einsum("eac,eqaI->eqcI", ue, pd.grad)
+    F[..., 0, 0] += 1.0
+    F[..., 1, 1] += 1.0
+    F[..., 2, 2] += 1.0
+    if pd.hoop is not None:
+        F[..., 2, 2] += np.einsum("ea,eqa->eq", ue[..., 0], pd.hoop)
+    return F
+
+
+def displacement(pd: PointData, u: np.ndarray) -> np.ndarray:
+    """u (e, q, dim) interpolated at the points."""
+    return np.einsum("eac,eqa->eqc", u[pd.dofs], pd.value)
+
+
+def virtual_contract(pd: PointData, S: np.ndarray) -> np.ndarray:
+    """S : dF for every local virtual displacement (a, c).
+
+    S has shape (e, q, ..., 3, 3) (its last two axes pair with F); returns (e, q, ..., a, c)
+    = sum_I S_cI dphi_a/dX_I (+ [c = 0] S_33 phi_a / R in axisymmetry).
+    """
+    dim = pd.dim
+    out = np.einsum("eqaI,eq...cI->eq...ac", pd.grad, S[..., :dim, :dim])
+    if pd.hoop is not None:
+        extra = S.ndim - 4
+        hoop = pd.hoop.reshape(pd.hoop.shape[:2] + (1,) * extra + pd.hoop.shape[2:])
+        out[..., 0] += hoop * S[..., 2, 2][..., None]
+    return out
+
+
+def integrate(pd: PointData, T: np.ndarray) -> np.ndarray:
+    """Sum over the points with the weights: (e, q, ...) -> (e, ...)."""
+    return np.einsum("eq...,eq->e...", T, pd.weight)
+
+
+def element_stiffness(pd: PointData, A: np.ndarray) -> np.ndarray:
+    """K[e, a, c, b, d] = integral dF(a, c) : A : dF(b, d) for A (e, q, 3, 3, 3, 3).
+
+    The inner sum over (points, gradient index) is a batched matrix product per element.
+    """
+    dim = pd.dim
+    T = virtual_contract(pd, A)  # (e, q, c, I, b, d): trial side contracted
+    ne, nq, na = pd.value.shape
+    Tm = T[:, :, :dim, :dim].transpose(0, 2, 4, 5, 1, 3).reshape(ne, dim, na * dim, nq * dim)
+    Gw = (pd.grad * pd.weight[..., None, None]).transpose(0, 1, 3, 2).reshape(ne, 1, nq * dim, na)
+    K = np.matmul(Tm, Gw).reshape(ne, dim, na, dim, na).transpose(0, 4, 1, 2, 3)
+    if pd.hoop is not None:
+        hw = pd.hoop * pd.weight[..., None]
+        K[:, :, 0] += np.einsum("eqa,eqbd->eabd", hw, T[:, :, 2, 2])
+    return K

@@ -1,0 +1,216 @@
+"""Built-in verification geometries, meshed with gmsh (OpenCASCADE) as tagged ``.msh`` files.
+
+Each builder writes a gmsh mesh with named physical groups and returns its path; read it with
+:func:`fea.mesh_io.read_msh` (or use :func:`build_region`, which does both), so built-in and
+user meshes go through the same reader. Lengths in mm.
+
+- ``thick_cylinder``: plane-strain quarter ring A <= r <= B, x >= 0, y >= 0 (triangles);
+  boundaries ``inner``, ``outer``, ``x0`` (the x = 0 symmetry line), ``y0``; surface ``silicone``.
+- ``thick_sphere``: 3D octant shell A <= r <= B (tetrahedra); boundaries ``inner``, ``outer``,
+  ``x0``, ``y0``, ``z0``; volume ``silicone``.
+- ``block``: box [0, Lx] x [0, Ly] x [0, Lz] (or the rectangle, 2D) for homogeneous tests;
+  faces ``x0``, ``x1``, ``y0``, ``y1`` (, ``z0``, ``z1``); volume ``silicone``.
+
+Order 2 places the mid-edge nodes ON the curved surfaces (gmsh projects them onto the CAD
+geometry), which is what makes the P2 cylinder/sphere converge at the P2 rate.
+"""
+
+from __future__ import annotations
+
+import math
+import tempfile
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+
+from fea.problem import Region
+
+KINDS = ("thick_cylinder", "thick_sphere", "block")
+
+
+@contextmanager
+def gmsh_session() -> Iterator[object]:
+    """An initialised, quiet gmsh; finalised afterwards unless someone else owns it."""
+    import gmsh
+
+    owner = not gmsh.isInitialized()
+    if owner:
+        gmsh.initialize(readConfigFiles=False, interruptible=False)
+    try:
+        gmsh.option.setNumber("General.Terminal", 0)
+        gmsh.clear()
+        yield gmsh
+    finally:
+        gmsh.clear()
+        if owner:
+            gmsh.finalize()
+
+
+def _check_positive(name: str, value: float) -> None:
+    if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
+        raise ValueError(f"{name} = {value!r} is not allowed: must be a finite number > 0")
+
+
+def _check_mesh(size_mm: float, order: int, smallest_length_mm: float) -> None:
+    _check_positive("mesh.size_mm", size_mm)
+    if size_mm > smallest_length_mm:
+        raise ValueError(
+            f"mesh.size_mm = {size_mm!r} is not allowed: must be <= {smallest_length_mm:g} mm "
+            "(the smallest dimension of the geometry)"
+        )
+    if order not in (1, 2):
+        raise ValueError(f"mesh.order = {order!r} is not allowed: must be 1 or 2")
+
+
+def _mesh_and_write(gmsh, dim: int, size_mm: float, order: int, path: Path) -> Path:
+    gmsh.option.setNumber("Mesh.MeshSizeMin", size_mm)
+    gmsh.option.setNumber("Mesh.MeshSizeMax", size_mm)
+    gmsh.option.setNumber("Mesh.MeshSizeFromCurvature", 0)
+    gmsh.option.setNumber("Mesh.MeshSizeExtendFromBoundary", 1)
+    gmsh.option.setNumber("Mesh.Algorithm", 6)  # Frontal-Delaunay: well-shaped triangles
+    gmsh.model.mesh.generate(dim)
+    if order == 2:
+        gmsh.model.mesh.setOrder(2)
+    gmsh.option.setNumber("Mesh.MshFileVersion", 4.1)
+    gmsh.option.setNumber("Mesh.Binary", 1)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    gmsh.write(str(path))
+    return path
+
+
+def thick_cylinder(
+    path: str | Path,
+    inner_radius_mm: float,
+    outer_radius_mm: float,
+    size_mm: float,
+    order: int = 2,
+) -> Path:
+    """Quarter ring A <= r <= B in the first quadrant (plane strain), written to ``path``."""
+    _check_positive("geometry.inner_radius_mm", inner_radius_mm)
+    _check_radii(inner_radius_mm, outer_radius_mm)
+    _check_mesh(size_mm, order, outer_radius_mm - inner_radius_mm)
+    A, B = float(inner_radius_mm), float(outer_radius_mm)
+    with gmsh_session() as gmsh:
+        occ = gmsh.model.occ
+        gmsh.model.add("thick_cylinder")
+        c = occ.addPoint(0, 0, 0)
+        p1, p2 = occ.addPoint(A, 0, 0), occ.addPoint(B, 0, 0)
+        p3, p4 = occ.addPoint(0, B, 0), occ.addPoint(0, A, 0)
+        y0 = occ.addLine(p1, p2)
+        outer = occ.addCircleArc(p2, c, p3)
+        x0 = occ.addLine(p3, p4)
+        inner = occ.addCircleArc(p4, c, p1)
+        loop = occ.addCurveLoop([y0, outer, x0, inner])
+        surface = occ.addPlaneSurface([loop])
+        occ.remove([(0, c)])
+        occ.synchronize()
+        for name, tag in (("inner", inner), ("outer", outer), ("x0", x0), ("y0", y0)):
+            gmsh.model.addPhysicalGroup(1, [tag], name=name)
+        gmsh.model.addPhysicalGroup(2, [surface], name="silicone")
+        return _mesh_and_write(gmsh, 2, size_mm, order, Path(path))
+
+
+def thick_sphere(
+    path: str | Path,
+    inner_radius_mm: float,
+    outer_radius_mm: float,
+    size_mm: float,
+    order: int = 2,
+) -> Path:
+    """Octant shell A <= r <= B, x, y, z >= 0 (3D), written to ``path``."""
+    _check_positive("geometry.inner_radius_mm", inner_radius_mm)
+    _check_radii(inner_radius_mm, outer_radius_mm)
+    _check_mesh(size_mm, order, outer_radius_mm - inner_radius_mm)
+    A, B = float(inner_radius_mm), float(outer_radius_mm)
+    with gmsh_session() as gmsh:
+        occ = gmsh.model.occ
+        gmsh.model.add("thick_sphere")
+        shell, _ = occ.cut([(3, occ.addSphere(0, 0, 0, B))], [(3, occ.addSphere(0, 0, 0, A))])
+        box = occ.addBox(0, 0, 0, 2 * B, 2 * B, 2 * B)
+        octant, _ = occ.intersect(shell, [(3, box)])
+        occ.synchronize()
+        groups: dict[str, list[int]] = {k: [] for k in ("inner", "outer", "x0", "y0", "z0")}
+        tol = 1e-6 * B
+        for _, tag in gmsh.model.getBoundary(octant, oriented=False):
+            xmin, ymin, zmin, xmax, ymax, zmax = gmsh.model.getBoundingBox(2, tag)
+            if xmax < tol:
+                groups["x0"].append(tag)
+            elif ymax < tol:
+                groups["y0"].append(tag)
+            elif zmax < tol:
+                groups["z0"].append(tag)
+            elif max(xmax, ymax, zmax) < 0.5 * (A + B):
+                groups["inner"].append(tag)
+            else:
+                groups["outer"].append(tag)
+        if any(len(v) != 1 for v in groups.values()):
+            raise RuntimeError(f"thick_sphere: unexpected OCC faces {groups}")
+        for name, tags in groups.items():
+            gmsh.model.addPhysicalGroup(2, tags, name=name)
+        gmsh.model.addPhysicalGroup(3, [t for _, t in octant], name="silicone")
+        return _mesh_and_write(gmsh, 3, size_mm, order, Path(path))
+
+
+def block(
+    path: str | Path,
+    lengths_mm: tuple[float, ...] = (1.0, 1.0, 1.0),
+    size_mm: float = 0.5,
+    order: int = 2,
+) -> Path:
+    """Box (3 lengths) or rectangle (2 lengths) at the origin with faces tagged per side."""
+    if len(lengths_mm) not in (2, 3):
+        raise ValueError(
+            f"geometry.lengths_mm = {list(lengths_mm)!r} is not allowed: give 2 (plane strain) "
+            "or 3 (3D) lengths"
+        )
+    for i, length in enumerate(lengths_mm):
+        _check_positive(f"geometry.lengths_mm[{i}]", length)
+    _check_mesh(size_mm, order, min(lengths_mm))
+    dim = len(lengths_mm)
+    axes = "xyz"[:dim]
+    with gmsh_session() as gmsh:
+        occ = gmsh.model.occ
+        gmsh.model.add("block")
+        if dim == 3:
+            body = occ.addBox(0, 0, 0, *lengths_mm)
+        else:
+            body = occ.addRectangle(0, 0, 0, *lengths_mm)
+        occ.synchronize()
+        groups: dict[str, list[int]] = {f"{a}{s}": [] for a in axes for s in "01"}
+        for _, tag in gmsh.model.getBoundary([(dim, body)], oriented=False):
+            bbox = gmsh.model.getBoundingBox(dim - 1, tag)
+            lo, hi = bbox[:3], bbox[3:]
+            for i, a in enumerate(axes):
+                tol = 1e-6 * lengths_mm[i]  # gmsh pads OCC bounding boxes by ~1e-7
+                if hi[i] - lo[i] < tol:
+                    side = "0" if abs(lo[i]) < tol else "1"
+                    groups[f"{a}{side}"].append(tag)
+        for name, tags in groups.items():
+            gmsh.model.addPhysicalGroup(dim - 1, tags, name=name)
+        gmsh.model.addPhysicalGroup(dim, [body], name="silicone")
+        return _mesh_and_write(gmsh, dim, size_mm, order, Path(path))
+
+
+def _check_radii(inner_radius_mm: float, outer_radius_mm: float) -> None:
+    _check_positive("geometry.outer_radius_mm", outer_radius_mm)
+    if not outer_radius_mm > inner_radius_mm:
+        raise ValueError(
+            f"geometry.outer_radius_mm = {outer_radius_mm!r} is not allowed: must be > "
+            f"geometry.inner_radius_mm = {inner_radius_mm!r}"
+        )
+
+
+def build_region(kind: str, path: str | Path | None = None, **params) -> Region:
+    """Mesh the built-in geometry ``kind`` (keyword parameters of its builder) into a Region.
+
+    ``path``: where to keep the ``.msh`` (default: a temporary file, deleted afterwards).
+    """
+    from fea.mesh_io import read_msh
+
+    builders = {"thick_cylinder": thick_cylinder, "thick_sphere": thick_sphere, "block": block}
+    if kind not in builders:
+        raise ValueError(f"geometry.kind = {kind!r} is not allowed: must be one of {KINDS}")
+    if path is not None:
+        return read_msh(builders[kind](path, **params))
+    with tempfile.TemporaryDirectory(prefix="pasoro-mesh-") as tmp:
+        return read_msh(builders[kind](Path(tmp) / f"{kind}.msh", **params))

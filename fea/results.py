@@ -1,0 +1,258 @@
+"""Post-processing of a :class:`fea.problem.Solution`: nodal fields, VTU/PVD files, JSON, PNG.
+
+Per converged step: displacement (mm), hydrostatic pressure (MPa, positive in compression;
+the mixed formulation's P1 field, or ``-K (J-1)`` for the displacement formulation), J = det F,
+Cauchy stress (MPa, 9 components row-major) and von Mises stress (MPa), all as values at the
+quadratic mesh's nodes (vertices + mid-edge nodes), so ParaView reads them on ``tetra10`` /
+``triangle6`` cells. Stresses live at quadrature points; they reach the nodes by an L2
+projection onto the continuous P2 (P1 for linear meshes) space, with a quadrature exact for
+the mass matrix (tetrahedra: order 4; DESIGN.md's negative weights are harmless here because
+the rule integrates the mass matrix exactly).
+
+Files (``write_results``): ``step_###.vtu`` per step (meshio, VTK quadratic cells; scikit-fem's
+P2 node order is VTK's, see ``fea.mesh_io``), ``results.pvd`` (ParaView time series, time =
+load factor), ``summary.json`` and ``deformed.png`` (pyvista off-screen, deformed shape
+colored by von Mises).
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from fea.problem import Solution, StepResult
+
+#: meshio cell type of each scikit-fem mesh class name.
+_CELL_TYPES = {"MeshTet2": "tetra10", "MeshTet1": "tetra", "MeshTri2": "triangle6",
+               "MeshTri1": "triangle"}
+
+
+@dataclass
+class NodalProjector:
+    """L2 projection of quadrature-point values onto the continuous scalar space of the mesh.
+
+    Built once per solution: the scalar basis (same polynomial order as the displacement), its
+    vector twin at the same quadrature points (to evaluate grad u there), and the mass matrix.
+    """
+
+    basis_s: Any
+    basis_v: Any
+    basis_p: Any | None
+    mass: Any
+    diag: np.ndarray
+
+    @classmethod
+    def for_solution(cls, solution: Solution) -> NodalProjector:
+        import skfem
+
+        mesh = solution.basis_u.mesh
+        vector_elem = solution.basis_u.elem
+        scalar_elem = getattr(vector_elem, "elem", vector_elem)
+        intorder = 2 * _order(scalar_elem)
+        basis_v = skfem.CellBasis(mesh, vector_elem, intorder=intorder)
+        basis_s = basis_v.with_element(scalar_elem)
+        basis_p = None
+        if solution.basis_p is not None:
+            basis_p = basis_v.with_element(solution.basis_p.elem)
+
+        @skfem.BilinearForm
+        def mass(u, v, _):
+            return u * v
+
+        M = mass.assemble(basis_s).tocsr()
+        return cls(basis_s, basis_v, basis_p, M, M.diagonal())
+
+    def project(self, values_qp: np.ndarray) -> np.ndarray:
+        """Nodal values (one per scalar DOF = mesh node) of quadrature values (elems, points)."""
+        import skfem
+        from scipy.sparse.linalg import LinearOperator, cg
+
+        @skfem.LinearForm
+        def load(v, w):
+            return w["f"] * v
+
+        rhs = load.assemble(self.basis_s, f=values_qp)
+        precond = LinearOperator(self.mass.shape, matvec=lambda x: x / self.diag)
+        x, info = cg(self.mass, rhs, rtol=1e-12, atol=0.0, maxiter=2000, M=precond)
+        if info != 0:
+            raise RuntimeError(f"L2 projection to nodes did not converge (cg info {info})")
+        return x
+
+
+def _order(elem) -> int:
+    name = type(elem).__name__
+    return 2 if name.endswith("P2") else 1
+
+
+def cauchy_stress(
+    solution: Solution, projector: NodalProjector, step: StepResult
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(sigma (elems, points, 3, 3) MPa, J, hydrostatic pressure p) at quadrature points.
+
+    sigma = P F^T / J with P from ``fea.constitution`` (isochoric Yeoh plus the volumetric
+    part: ``-p J F^-T`` in the mixed formulation, ``K (J-1) J F^-T`` in the displacement one).
+    """
+    from fea.constitution import (
+        invariants,
+        material_fields,
+        pressure_coupling,
+        volumetric_penalty,
+        yeoh_isochoric,
+    )
+
+    from fea.forms import deformation_gradient, point_data
+
+    region = solution.problem.region
+    F = deformation_gradient(point_data(projector.basis_v, region.analysis), step.u)
+    kin = invariants(F)
+    J = kin[0]
+    mat = material_fields(
+        solution.problem.materials, region.subdomains, region.mesh.t.shape[1]
+    ).at_points()
+    _, P, _ = yeoh_isochoric(F, mat.c10, mat.c20, mat.c30, tangent=False, kinematics=kin)
+    if step.p is not None and projector.basis_p is not None:
+        p = np.asarray(projector.basis_p.interpolate(step.p).value)
+        _, Pv, _, _ = pressure_coupling(F, p, tangent=False, kinematics=kin)
+    else:
+        inv_k = np.broadcast_to(mat.inv_bulk, J.shape)
+        bulk = np.divide(1.0, inv_k, out=np.zeros_like(J), where=inv_k > 0)
+        _, Pv, _ = volumetric_penalty(F, bulk, tangent=False, kinematics=kin)
+        p = -bulk * (J - 1.0)
+    sigma = np.einsum("...iJ,...kJ->...ik", P + Pv, F) / J[..., None, None]
+    return sigma, J, p
+
+
+def von_mises(sigma: np.ndarray) -> np.ndarray:
+    """sqrt(3/2 s:s) with s the deviator of sigma (..., 3, 3)."""
+    s = sigma - np.trace(sigma, axis1=-2, axis2=-1)[..., None, None] * np.eye(3) / 3.0
+    return np.sqrt(1.5 * np.einsum("...ij,...ij->...", s, s))
+
+
+def nodal_fields(
+    solution: Solution, projector: NodalProjector, step: StepResult
+) -> dict[str, np.ndarray]:
+    """Point data for one step (arrays with one row per mesh node)."""
+    sigma, J, p = cauchy_stress(solution, projector, step)
+    n = projector.basis_s.N
+    components = [c for c, _ in solution.basis_u.split(step.u)]
+    u = np.zeros((n, 3))
+    for i, comp in enumerate(components):
+        u[:, i] = comp
+    stress = np.zeros((n, 3, 3))
+    for i, j in ((0, 0), (1, 1), (2, 2), (0, 1), (1, 2), (0, 2)):
+        stress[:, i, j] = projector.project(sigma[..., i, j])
+        stress[:, j, i] = stress[:, i, j]
+    return {
+        "displacement_mm": u,
+        "pressure_mpa": projector.project(p),
+        "J": projector.project(J),
+        "cauchy_stress_mpa": stress.reshape(n, 9),
+        "von_mises_mpa": von_mises(stress),
+    }
+
+
+def to_meshio(solution: Solution, point_data: dict[str, np.ndarray]):
+    """A meshio mesh on the undeformed nodes with VTK-ordered quadratic cells."""
+    import meshio
+
+    mesh = solution.basis_u.mesh
+    points = np.zeros((mesh.doflocs.shape[1], 3))
+    points[:, : mesh.doflocs.shape[0]] = mesh.doflocs.T
+    cell_type = _CELL_TYPES[type(mesh).__name__]
+    cells = np.asarray(mesh.dofs.element_dofs.T if "2" in type(mesh).__name__ else mesh.t.T)
+    return meshio.Mesh(points, [(cell_type, cells)], point_data=point_data)
+
+
+def _write_pvd(path: Path, entries: list[tuple[float, str]]) -> None:
+    lines = [
+        '<?xml version="1.0"?>',
+        '<VTKFile type="Collection" version="0.1" byte_order="LittleEndian">',
+        "  <Collection>",
+    ]
+    lines += [f'    <DataSet timestep="{t:.9g}" part="0" file="{f}"/>' for t, f in entries]
+    lines += ["  </Collection>", "</VTKFile>", ""]
+    path.write_text("\n".join(lines), encoding="utf-8")
+
+
+def render_png(vtu_path: Path, png_path: Path, dim: int) -> Path:
+    """Off-screen picture of the deformed shape colored by von Mises (pyvista)."""
+    import pyvista as pv
+
+    grid = pv.read(str(vtu_path))
+    warped = grid.warp_by_vector("displacement_mm", factor=1.0)
+    surface = warped.extract_surface(nonlinear_subdivision=3)
+    plotter = pv.Plotter(off_screen=True, window_size=(1000, 800))
+    plotter.add_mesh(
+        surface,
+        scalars="von_mises_mpa",
+        cmap="viridis",
+        show_edges=False,
+        scalar_bar_args={"title": "von Mises (MPa)"},
+    )
+    plotter.add_mesh(grid.extract_feature_edges() if dim == 3 else grid.extract_surface()
+                     .extract_feature_edges(), color="grey", line_width=1, opacity=0.5)
+    if dim == 2:
+        plotter.view_xy()
+    else:
+        plotter.view_isometric()
+    plotter.add_text("deformed (grey: undeformed edges)", font_size=10)
+    plotter.screenshot(str(png_path))
+    plotter.close()
+    return png_path
+
+
+def write_results(
+    solution: Solution,
+    out_dir: str | Path,
+    summary: dict[str, Any],
+    every_step: bool = True,
+    vtu: bool = True,
+    png: bool = True,
+) -> dict[str, Any]:
+    """Write VTU per step (or the last), the PVD series, ``summary.json`` and the PNG.
+
+    Returns ``{"files": [...], "png_error": str | None}``; a failing render (no GL runtime)
+    is reported, not raised, so the numbers are never lost to a missing display stack.
+    """
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    files: list[str] = []
+    png_error = None
+    steps = solution.steps if every_step else solution.steps[-1:]
+    if vtu and steps:
+        projector = NodalProjector.for_solution(solution)
+        entries = []
+        for step in steps:
+            index = solution.steps.index(step) + 1
+            name = f"step_{index:03d}.vtu"
+            to_meshio(solution, nodal_fields(solution, projector, step)).write(out / name)
+            entries.append((step.load_factor, name))
+            files.append(str(out / name))
+        _write_pvd(out / "results.pvd", entries)
+        files.append(str(out / "results.pvd"))
+        if png:
+            try:
+                dim = solution.basis_u.mesh.dim()
+                files.append(str(render_png(out / entries[-1][1], out / "deformed.png", dim)))
+            except Exception as exc:  # rendering stacks fail in many ways; keep the run
+                png_error = f"{type(exc).__name__}: {exc}"
+    summary_path = out / "summary.json"
+    files.append(str(summary_path))
+    summary_path.write_text(json.dumps(_jsonable({**summary, "files": files}), indent=2))
+    return {"files": files, "png_error": png_error}
+
+
+def _jsonable(value: Any) -> Any:
+    if isinstance(value, dict):
+        return {str(k): _jsonable(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_jsonable(v) for v in value]
+    if hasattr(value, "tolist"):
+        return value.tolist()
+    if isinstance(value, float) and not np.isfinite(value):
+        return None
+    return value

@@ -1,0 +1,437 @@
+"""Validated, immutable geometry parameters of the FAU, the FAE and the robot (all in mm).
+
+The paper (section II.C, Fig. 4) describes the FAU only in words; its figures and prototype
+dimensions are lost. The design chosen here (an assumption, documented in the README):
+
+* a cylinder of outer diameter ``D`` and height ``h``; solid *plane connection plates* of
+  thickness ``plate_thickness_mm`` at top and bottom (bonded over the whole disc to the
+  neighbouring FAU, the paper's Fig. 2 argument);
+* next to each plate a thin-walled *expansion zone* of height ``expansion_zone_height_mm``:
+  the side wall there is a V-folded membrane (``fold_count`` folds of depth ``fold_depth_mm``,
+  normal wall thickness ``expansion_wall_thickness_mm``); it unfolds when pressurized;
+* between the two expansion zones a thick radial *side wall* (``side_wall_thickness_mm``) with
+  an embedded helical spring coil (steel) that stops radial ballooning;
+* an *air inlet* on the axis through the bottom plate.
+
+An FAE stacks ``layers`` FAUs. Layer 1 is fed through the axial inlet; layer ``j > 1`` through
+its own vertical channel at radius ``channel_radius_mm`` inside the thick side wall of the
+layers below. Where the channel crosses a lower FAU's expansion zone, a solid *channel rib*
+(width ``rib_width_mm``) bridges the fold, so the channel always runs through silicone and
+never through another cavity (validated here and checked again on the built solid).
+
+Validation happens in ``__post_init__``, before any CAD work: every impossible combination is
+a ``ValueError`` naming the parameters, their values and the allowed range.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, field, fields, replace
+from pathlib import Path
+from typing import Any
+
+from model.parameters import RobotParameters
+
+#: Thinnest silicone wall that still fills reliably when poured (mm).
+CASTABLE_MIN_WALL_MM = 1.0
+
+
+def _number(name: str, value: Any) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+        raise ValueError(f"{name} = {value!r} is not allowed: must be a finite number")
+    return float(value)
+
+
+def _positive(name: str, value: Any) -> float:
+    v = _number(name, value)
+    if v <= 0:
+        raise ValueError(f"{name} = {value!r} is not allowed: must be > 0")
+    return v
+
+
+def _castable(name: str, value: Any, min_wall_mm: float) -> float:
+    v = _positive(name, value)
+    if v < min_wall_mm - 1e-12:
+        raise ValueError(
+            f"{name} = {v} mm is not allowed: a silicone wall must be >= "
+            f"{min_wall_mm} mm to be castable"
+        )
+    return v
+
+
+def _integer(name: str, value: Any, lo: int, hi: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi:
+        raise ValueError(f"{name} = {value!r} is not allowed: integer in [{lo}, {hi}]")
+    return int(value)
+
+
+def _need(condition: bool, message: str) -> None:
+    if not condition:
+        raise ValueError(message)
+
+
+@dataclass(frozen=True)
+class FAUParameters:
+    """One flexible-actuated unit (FAU), paper section II.C / Fig. 4; all lengths in mm.
+
+    Attributes:
+        outer_diameter_mm: D, outer diameter of the cylinder.
+        height_mm: h, height of one FAU (plate to plate, outer faces).
+        plate_thickness_mm: thickness of each plane connection plate (top and bottom).
+        side_wall_thickness_mm: radial thickness of the thick side wall carrying the coil.
+        expansion_zone_height_mm: axial height of each thin-walled expansion zone.
+        expansion_wall_thickness_mm: normal thickness of the folded expansion membrane.
+        fold_count: number of V folds in each expansion zone.
+        fold_depth_mm: radial depth of each fold (measured on the outer surface).
+        wire_diameter_mm: diameter of the spring wire.
+        coil_diameter_mm: mean diameter of the helical coil (wire centre line).
+        coil_pitch_mm: axial advance of the coil per turn.
+        inlet_diameter_mm: diameter of the axial air inlet through the bottom plate.
+        min_wall_mm: thinnest castable silicone wall (default 1.0 mm).
+    """
+
+    outer_diameter_mm: float = 30.0
+    height_mm: float = 25.0
+    plate_thickness_mm: float = 2.5
+    side_wall_thickness_mm: float = 6.0
+    expansion_zone_height_mm: float = 5.0
+    expansion_wall_thickness_mm: float = 1.2
+    fold_count: int = 2
+    fold_depth_mm: float = 1.5
+    wire_diameter_mm: float = 1.0
+    coil_diameter_mm: float = 26.5
+    coil_pitch_mm: float = 2.0
+    inlet_diameter_mm: float = 2.0
+    min_wall_mm: float = CASTABLE_MIN_WALL_MM
+
+    def __post_init__(self) -> None:
+        m = _positive("min_wall_mm", self.min_wall_mm)
+        D = _positive("outer_diameter_mm", self.outer_diameter_mm)
+        h = _positive("height_mm", self.height_mm)
+        tp = _castable("plate_thickness_mm", self.plate_thickness_mm, m)
+        ts = _castable("side_wall_thickness_mm", self.side_wall_thickness_mm, m)
+        he = _positive("expansion_zone_height_mm", self.expansion_zone_height_mm)
+        te = _castable("expansion_wall_thickness_mm", self.expansion_wall_thickness_mm, m)
+        n = _integer("fold_count", self.fold_count, 1, 20)
+        d = _positive("fold_depth_mm", self.fold_depth_mm)
+        dw = _positive("wire_diameter_mm", self.wire_diameter_mm)
+        dc = _positive("coil_diameter_mm", self.coil_diameter_mm)
+        pc = _positive("coil_pitch_mm", self.coil_pitch_mm)
+        di = _positive("inlet_diameter_mm", self.inlet_diameter_mm)
+        R = D / 2
+        _need(
+            ts < R - m,
+            f"side_wall_thickness_mm = {ts} with outer_diameter_mm = {D} is not allowed: the "
+            f"wall must leave a cavity of radius >= min_wall_mm = {m}; allowed "
+            f"side_wall_thickness_mm < {R - m:g}",
+        )
+        ring = h - 2 * tp - 2 * he
+        _need(
+            ring > 0,
+            f"height_mm = {h}, plate_thickness_mm = {tp}, expansion_zone_height_mm = {he}: "
+            f"no room for the thick side wall; need height_mm > 2*plate_thickness_mm + "
+            f"2*expansion_zone_height_mm = {2 * tp + 2 * he:g}",
+        )
+        w = self.fold_wall_width_mm
+        _need(
+            w < ts,
+            f"expansion_wall_thickness_mm = {te}, fold_depth_mm = {d}, fold_count = {n}, "
+            f"expansion_zone_height_mm = {he}: the folded membrane is {w:.3f} mm wide "
+            f"horizontally, not thinner than side_wall_thickness_mm = {ts}; use shallower or "
+            "fewer folds or a thinner membrane",
+        )
+        _need(
+            d + w < R - m,
+            f"fold_depth_mm = {d} is not allowed: the folds would reach the axis; need "
+            f"fold_depth_mm + membrane width ({w:.3f}) < {R - m:g}",
+        )
+        # Spring coil inside the thick side wall, with castable silicone all around.
+        rc, rw, ri = dc / 2, dw / 2, R - ts
+        lo, hi = 2 * (ri + m + rw), 2 * (R - m - rw)
+        _need(
+            lo <= dc <= hi,
+            f"coil_diameter_mm = {dc} with wire_diameter_mm = {dw} is not allowed: the coil "
+            f"must lie inside the side wall with >= {m} mm silicone on both sides; allowed "
+            f"coil_diameter_mm in [{lo:g}, {hi:g}]",
+        )
+        _need(
+            pc >= dw + m,
+            f"coil_pitch_mm = {pc} is not allowed: silicone between turns must be castable; "
+            f"need coil_pitch_mm >= wire_diameter_mm + min_wall_mm = {dw + m:g}",
+        )
+        span = self.coil_span_mm
+        _need(
+            span >= pc,
+            f"coil_pitch_mm = {pc}: the coil needs at least one turn in the thick wall, whose "
+            f"usable height is {span:g} mm; need coil_pitch_mm <= {span:g} (or a taller "
+            "side wall)",
+        )
+        _need(
+            di / 2 <= ri - m,
+            f"inlet_diameter_mm = {di} is not allowed: must be <= {2 * (ri - m):g} "
+            "(inside the cavity with a castable margin)",
+        )
+        del rc
+
+    # -- derived sizes (mm) -------------------------------------------------------------
+    @property
+    def outer_radius_mm(self) -> float:
+        return self.outer_diameter_mm / 2
+
+    @property
+    def side_wall_inner_radius_mm(self) -> float:
+        """Radius of the cavity inside the thick side wall."""
+        return self.outer_radius_mm - self.side_wall_thickness_mm
+
+    @property
+    def fold_half_pitch_mm(self) -> float:
+        """Axial length of one straight flank of the V folds."""
+        return self.expansion_zone_height_mm / (2 * self.fold_count)
+
+    @property
+    def fold_wall_width_mm(self) -> float:
+        """Horizontal width of the folded membrane, ``t / cos(phi)`` for flank angle phi."""
+        phi = math.atan2(self.fold_depth_mm, self.fold_half_pitch_mm)
+        return self.expansion_wall_thickness_mm / math.cos(phi)
+
+    @property
+    def side_wall_z_range_mm(self) -> tuple[float, float]:
+        """Axial extent of the thick side wall (between the two expansion zones)."""
+        z0 = self.plate_thickness_mm + self.expansion_zone_height_mm
+        return z0, self.height_mm - z0
+
+    @property
+    def coil_z_range_mm(self) -> tuple[float, float]:
+        """Axial extent of the coil's wire centre line, castable margin at both ends."""
+        z0, z1 = self.side_wall_z_range_mm
+        margin = self.wire_diameter_mm / 2 + self.min_wall_mm
+        return z0 + margin, z1 - margin
+
+    @property
+    def coil_span_mm(self) -> float:
+        z0, z1 = self.coil_z_range_mm
+        return z1 - z0
+
+    @property
+    def coil_turns(self) -> float:
+        """Number of coil turns (may be fractional): span / pitch."""
+        return self.coil_span_mm / self.coil_pitch_mm
+
+
+@dataclass(frozen=True)
+class FAEParameters:
+    """A flexible-actuated element: ``layers`` FAUs stacked with plane connections.
+
+    Attributes:
+        fau: the FAU repeated in every layer.
+        layers: number of FAUs (each independently pressurized).
+        channel_diameter_mm: diameter of each upper layer's air channel.
+        channel_radius_mm: radial position of the channels in the thick side wall; ``None``
+            = midway in the allowed band between cavity and coil.
+        channel_angles_deg: angle of the channel of layer 2, 3, ... about the FAE axis;
+            ``None`` = evenly spread over 360 degrees.
+        rib_width_mm: tangential width of the solid rib carrying a channel through a
+            lower FAU's expansion zone; ``None`` = channel diameter + 2 * min wall.
+    """
+
+    fau: FAUParameters = field(default_factory=FAUParameters)
+    layers: int = 3
+    channel_diameter_mm: float = 1.2
+    channel_radius_mm: float | None = None
+    channel_angles_deg: tuple[float, ...] | None = None
+    rib_width_mm: float | None = None
+
+    def __post_init__(self) -> None:
+        f = self.fau
+        _need(isinstance(f, FAUParameters), f"fau = {f!r} is not allowed: FAUParameters")
+        n = _integer("layers", self.layers, 1, 10)
+        dch = _positive("channel_diameter_mm", self.channel_diameter_mm)
+        m, R, ri = f.min_wall_mm, f.outer_radius_mm, f.side_wall_inner_radius_mm
+        rc, rw = f.coil_diameter_mm / 2, f.wire_diameter_mm / 2
+        # Allowed band for the channel centre: inside the side wall, between cavity and coil.
+        lo, hi = ri + dch / 2 + m, rc - rw - m - dch / 2
+        if self.channel_radius_mm is None:
+            object.__setattr__(self, "channel_radius_mm", 0.5 * (lo + hi))
+        rch = _positive("channel_radius_mm", self.channel_radius_mm)
+        if n > 1:
+            _need(
+                lo <= rch + 1e-9 and rch <= hi + 1e-9,
+                f"channel_radius_mm = {rch:g} with channel_diameter_mm = {dch} is not allowed: "
+                f"the channel would cross a cavity or the coil; allowed channel_radius_mm in "
+                f"[{lo:g}, {hi:g}] (cavity wall at r = {ri:g}, coil at r = {rc:g} mm, "
+                f">= {m} mm silicone around the channel)",
+            )
+            _need(
+                rch + dch / 2 <= R - f.fold_wall_width_mm,
+                f"channel_radius_mm = {rch:g}: the channel must open fully into the cavity "
+                f"floor; need channel_radius_mm + channel_diameter_mm/2 <= "
+                f"{R - f.fold_wall_width_mm:g}",
+            )
+        if self.rib_width_mm is None:
+            object.__setattr__(self, "rib_width_mm", dch + 2 * m)
+        wr = _positive("rib_width_mm", self.rib_width_mm)
+        _need(
+            wr >= dch + 2 * m - 1e-9,
+            f"rib_width_mm = {wr:g} is not allowed: the rib must keep >= {m} mm silicone "
+            f"around the channel; need rib_width_mm >= {dch + 2 * m:g}",
+        )
+        if self.channel_angles_deg is None:
+            angles = tuple(360.0 * k / max(n - 1, 1) for k in range(n - 1))
+        else:
+            try:
+                angles = tuple(
+                    _number("channel_angles_deg", a) for a in self.channel_angles_deg
+                )
+            except TypeError as exc:
+                raise ValueError(
+                    f"channel_angles_deg = {self.channel_angles_deg!r} is not allowed: "
+                    "a list of numbers (degrees)"
+                ) from exc
+        _need(
+            len(angles) == n - 1,
+            f"channel_angles_deg = {list(angles)} is not allowed: need layers - 1 = {n - 1} "
+            "angles (one per layer above the first)",
+        )
+        object.__setattr__(self, "channel_angles_deg", angles)
+        # Neighbouring ribs in the same expansion zone must not merge (factor 2 margin).
+        for i, a in enumerate(angles):
+            for b in angles[i + 1 :]:
+                gap = abs((a - b + 180.0) % 360.0 - 180.0)
+                chord = 2 * ri * math.sin(math.radians(gap) / 2)
+                _need(
+                    chord >= 2 * wr,
+                    f"channel_angles_deg = {list(angles)} is not allowed: channels at {a:g} "
+                    f"and {b:g} deg are too close (chord {chord:.2f} mm at the cavity wall); "
+                    f"need >= 2 * rib_width_mm = {2 * wr:g} mm",
+                )
+
+    @property
+    def height_mm(self) -> float:
+        return self.layers * self.fau.height_mm
+
+
+@dataclass(frozen=True)
+class RobotGeometryParameters:
+    """Three FAEs at 120 degrees on radius ``robot.radius_mm`` between two platforms.
+
+    FAE ``i`` (paper numbering) sits at phase angle ``phi_i`` about z: FAE3 at 0, FAE2 at
+    2*pi/3, FAE1 at 4*pi/3, matching eqs. (1)-(3) of the model.
+
+    Attributes:
+        fae: the FAE used three times.
+        robot: the model's parameter object (radius R, rest length, D); must agree with
+            ``fae`` (rest length = layers * FAU height, D = FAU outer diameter).
+        platform_thickness_mm: thickness of the fixed and of the moving platform.
+        platform_diameter_mm: platform diameter; ``None`` = 2 * (R + D/2 + 5 mm).
+    """
+
+    fae: FAEParameters = field(default_factory=FAEParameters)
+    robot: RobotParameters = field(default_factory=RobotParameters)
+    platform_thickness_mm: float = 5.0
+    platform_diameter_mm: float | None = None
+
+    def __post_init__(self) -> None:
+        fau, rob = self.fae.fau, self.robot
+        _need(
+            isinstance(rob, RobotParameters),
+            f"robot = {rob!r} is not allowed: model.parameters.RobotParameters",
+        )
+        _need(
+            rob.faus_per_fae == self.fae.layers,
+            f"robot.faus_per_fae = {rob.faus_per_fae} and fae.layers = {self.fae.layers} "
+            "are not allowed: must be equal",
+        )
+        _need(
+            math.isclose(rob.fae_rest_length_mm, self.fae.height_mm, rel_tol=1e-9),
+            f"robot.fae_rest_length_mm = {rob.fae_rest_length_mm} is not allowed with "
+            f"fae.layers * fau.height_mm = {self.fae.height_mm:g}: must be equal",
+        )
+        _need(
+            math.isclose(rob.fae_diameter_mm, fau.outer_diameter_mm, rel_tol=1e-9),
+            f"robot.fae_diameter_mm = {rob.fae_diameter_mm} is not allowed with "
+            f"fau.outer_diameter_mm = {fau.outer_diameter_mm}: must be equal",
+        )
+        _castable("platform_thickness_mm", self.platform_thickness_mm, fau.min_wall_mm)
+        need = 2 * (rob.radius_mm + fau.outer_radius_mm)
+        if self.platform_diameter_mm is None:
+            object.__setattr__(self, "platform_diameter_mm", need + 10.0)
+        pd = _positive("platform_diameter_mm", self.platform_diameter_mm)
+        _need(
+            pd >= need,
+            f"platform_diameter_mm = {pd:g} is not allowed: the FAEs must stand on it; need "
+            f">= 2*(radius_mm + outer_diameter_mm/2) = {need:g}",
+        )
+
+    @property
+    def fae_phase_angles_rad(self) -> dict[int, float]:
+        """Phase angle of FAE i (paper numbering) about z (radians)."""
+        return {3: 0.0, 2: 2 * math.pi / 3, 1: 4 * math.pi / 3}
+
+
+# -- TOML configuration ------------------------------------------------------------------
+
+#: Sections of a geometry configuration file and the parameter class each one fills.
+_ROBOT_KEYS = ("radius_mm", "fae_rest_length_mm", "faus_per_fae", "fae_diameter_mm")
+
+
+def _allowed(cls: type) -> list[str]:
+    return [f.name for f in fields(cls) if f.name not in ("fau", "fae", "robot")]
+
+
+def _check_keys(section: str, table: Any, allowed: list[str]) -> dict[str, Any]:
+    if not isinstance(table, dict):
+        raise ValueError(f"[{section}] is not allowed as a value: must be a table")
+    for key in table:
+        if key not in allowed:
+            raise ValueError(
+                f"unknown key '{section}.{key}' is not allowed: allowed keys in [{section}] "
+                f"are {', '.join(allowed)}"
+            )
+    return dict(table)
+
+
+def parameters_from_dict(data: dict[str, Any]) -> RobotGeometryParameters:
+    """Build validated parameters from a nested dict (the TOML layout).
+
+    Sections: ``[fau]`` (FAUParameters fields), ``[fae]`` (FAEParameters fields except
+    ``fau``), ``[robot]`` (``radius_mm`` and optionally the model's ``fae_rest_length_mm``,
+    ``faus_per_fae``, ``fae_diameter_mm``, which default to the values implied by the
+    FAE), ``[platform]`` (``thickness_mm``, ``diameter_mm``). Unknown sections and keys are
+    errors naming the key and the allowed keys.
+    """
+    sections = ("fau", "fae", "robot", "platform")
+    _check_keys("top level", {k: None for k in data}, list(sections))
+    fau_kw = _check_keys("fau", data.get("fau", {}), _allowed(FAUParameters))
+    fae_kw = _check_keys("fae", data.get("fae", {}), _allowed(FAEParameters))
+    rob_kw = _check_keys("robot", data.get("robot", {}), list(_ROBOT_KEYS))
+    plat_kw = _check_keys("platform", data.get("platform", {}), ["thickness_mm", "diameter_mm"])
+    if "channel_angles_deg" in fae_kw and isinstance(fae_kw["channel_angles_deg"], list):
+        fae_kw["channel_angles_deg"] = tuple(fae_kw["channel_angles_deg"])
+    fau = FAUParameters(**fau_kw)
+    fae = FAEParameters(fau=fau, **fae_kw)
+    rob_kw.setdefault("faus_per_fae", fae.layers)
+    rob_kw.setdefault("fae_rest_length_mm", fae.height_mm)
+    rob_kw.setdefault("fae_diameter_mm", fau.outer_diameter_mm)
+    robot = replace(RobotParameters(), **rob_kw)
+    plat = {}
+    if "thickness_mm" in plat_kw:
+        plat["platform_thickness_mm"] = plat_kw["thickness_mm"]
+    if "diameter_mm" in plat_kw:
+        plat["platform_diameter_mm"] = plat_kw["diameter_mm"]
+    return RobotGeometryParameters(fae=fae, robot=robot, **plat)
+
+
+def load_config(path: str | Path) -> RobotGeometryParameters:
+    """Read and validate a geometry TOML file (see :func:`parameters_from_dict`)."""
+    p = Path(path)
+    if not p.is_file():
+        raise ValueError(f"CONFIG = {str(p)!r} is not allowed: no such file")
+    try:
+        data = tomllib.loads(p.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as exc:
+        raise ValueError(f"CONFIG = {str(p)!r} is not valid TOML: {exc}") from exc
+    return parameters_from_dict(data)
+
+
+DEFAULT_GEOMETRY = RobotGeometryParameters()

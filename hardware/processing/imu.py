@@ -1,0 +1,181 @@
+"""Gyro bias, levelling and the complementary tilt filter for the moving platform's IMU.
+
+Relation to the paper's constant-curvature model (section III, ``model.pose``): the platform
+frame is the base frame rotated by ``Rot = Rz(theta) Ry(alpha) Rz(-theta)``, i.e. the
+platform normal is tilted by alpha toward the azimuth theta. With the base level (robot
+pointing up), an accelerometer at rest on the platform measures the specific force
+``g * Rot^T e_z``, whose direction in the platform frame is
+
+    u = (-sin(alpha) cos(theta), -sin(alpha) sin(theta), cos(alpha)),
+
+so ``alpha = atan2(hypot(ux, uy), uz)`` and ``theta = atan2(-uy, -ux)``
+(:func:`tilt_from_gravity`). The accelerometer cannot see a rotation about gravity, which the
+no-torsion assumption of the paper rules out anyway.
+
+The complementary filter propagates ``u`` with the bias-corrected gyro rate (a world-fixed
+vector seen in the body frame obeys ``du/dt = -omega x u``) and then moves it a fraction
+``k = dt / (tau + dt)`` of the way (along the great circle, i.e. by slerp) toward the
+measured accelerometer direction. For rotation about one axis this is exactly the linear
+discrete complementary filter ``angle = (1-k)(angle + omega dt) + k angle_acc`` whose step
+response error decays as ``(1-k)^n`` and whose steady-state error for a gyro bias ``b``
+is ``b * tau`` (tested against these closed forms).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+STANDARD_GRAVITY_MS2 = 9.80665
+
+
+@dataclass(frozen=True)
+class GyroBias:
+    """Mean gyro rate at rest (deg/s) per axis, with the spread and sample count used."""
+
+    bias_dps: tuple[float, float, float]
+    std_dps: tuple[float, float, float]
+    n_samples: int
+
+
+def estimate_gyro_bias(
+    gyro_dps: ArrayLike, max_std_dps: float = 2.0, min_samples: int = 20
+) -> GyroBias:
+    """Bias of a gyro at rest: the per-axis mean of ``gyro_dps`` (N, 3) in deg/s.
+
+    Refuses data that do not look like rest (any axis spread above ``max_std_dps``), since a
+    bias taken while the platform moves would be wrong by the motion's mean rate.
+    """
+    g = np.asarray(gyro_dps, dtype=float)
+    if g.ndim != 2 or g.shape[1] != 3:
+        raise ValueError(f"gyro_dps shape = {g.shape} is not allowed: need (N, 3)")
+    if g.shape[0] < min_samples:
+        raise ValueError(
+            f"gyro_dps samples = {g.shape[0]} is not allowed: need >= {min_samples} at rest"
+        )
+    if not np.isfinite(g).all():
+        raise ValueError("gyro_dps contains non-finite values: not allowed")
+    std = g.std(axis=0, ddof=1)
+    if (std > max_std_dps).any():
+        raise ValueError(
+            f"gyro_dps spread = {np.round(std, 3).tolist()} deg/s is not allowed: the platform"
+            f" must be at rest (spread <= {max_std_dps} deg/s per axis)"
+        )
+    mean = g.mean(axis=0)
+    return GyroBias(tuple(map(float, mean)), tuple(map(float, std)), int(g.shape[0]))
+
+
+def gravity_direction(accel_ms2: ArrayLike) -> NDArray[np.float64]:
+    """Unit vector of the mean specific force of accelerometer data (N, 3) or (3,)."""
+    a = np.asarray(accel_ms2, dtype=float)
+    mean = a.reshape(-1, 3).mean(axis=0)
+    norm = float(np.linalg.norm(mean))
+    if not math.isfinite(norm) or norm < 0.1 * STANDARD_GRAVITY_MS2:
+        raise ValueError(
+            f"accel_ms2 magnitude = {norm:.3g} m/s^2 is not allowed: need about 9.81 (at rest)"
+        )
+    return mean / norm
+
+
+def tilt_from_gravity(u: ArrayLike) -> tuple[float, float]:
+    """(alpha_rad, theta_rad) from the body-frame gravity direction (see module docstring).
+
+    Straight up (alpha = 0) theta is undefined; 0 is returned.
+    """
+    ux, uy, uz = (float(v) for v in np.asarray(u, dtype=float))
+    horizontal = math.hypot(ux, uy)
+    alpha = math.atan2(horizontal, uz)
+    theta = math.atan2(-uy, -ux) if horizontal > 1e-12 else 0.0
+    return alpha, theta
+
+
+def rotation_aligning(a: ArrayLike, b: ArrayLike) -> NDArray[np.float64]:
+    """The smallest rotation matrix taking unit vector ``a`` onto unit vector ``b``."""
+    a = np.asarray(a, float) / np.linalg.norm(a)
+    b = np.asarray(b, float) / np.linalg.norm(b)
+    v = np.cross(a, b)
+    c = float(np.dot(a, b))
+    if c < -1.0 + 1e-12:
+        raise ValueError("level reference points downward: mount upside down is not supported")
+    vx = np.array([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]])
+    return np.eye(3) + vx + vx @ vx / (1.0 + c)
+
+
+def _rotate(u: NDArray[np.float64], rotvec: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Rodrigues rotation of ``u`` by the rotation vector ``rotvec`` (rad)."""
+    angle = float(np.linalg.norm(rotvec))
+    if angle < 1e-15:
+        return u
+    k = rotvec / angle
+    return u * math.cos(angle) + np.cross(k, u) * math.sin(angle) + k * np.dot(k, u) * (
+        1.0 - math.cos(angle)
+    )
+
+
+def _slerp(a: NDArray[np.float64], b: NDArray[np.float64], k: float) -> NDArray[np.float64]:
+    """Point a fraction ``k`` of the great-circle way from unit ``a`` to unit ``b``."""
+    c = min(1.0, max(-1.0, float(np.dot(a, b))))
+    omega = math.acos(c)
+    if omega < 1e-9:
+        out = a + k * (b - a)
+    else:
+        s = math.sin(omega)
+        out = (math.sin((1 - k) * omega) * a + math.sin(k * omega) * b) / s
+    return out / np.linalg.norm(out)
+
+
+class TiltFilter:
+    """Complementary filter of gyro (deg/s) and accelerometer (m/s^2) for the platform tilt.
+
+    Args:
+        time_constant_s: tau; the accelerometer's weight per step is ``dt / (tau + dt)``.
+        gyro_bias_dps: subtracted from every gyro reading (from :func:`estimate_gyro_bias`).
+        level_reference: accelerometer direction measured with the robot straight (alpha = 0);
+            corrects a tilted sensor mount. ``None``: the sensor z axis is the platform normal.
+        accel_gate: accelerometer readings whose magnitude differs from g by more than this
+            fraction are not used for correction (shocks, dynamics), only the gyro.
+    """
+
+    def __init__(
+        self,
+        time_constant_s: float = 0.5,
+        gyro_bias_dps: ArrayLike = (0.0, 0.0, 0.0),
+        level_reference: ArrayLike | None = None,
+        accel_gate: float = 0.2,
+    ) -> None:
+        if not (math.isfinite(time_constant_s) and time_constant_s > 0):
+            raise ValueError(f"time_constant_s = {time_constant_s} is not allowed: need > 0 s")
+        self.tau = float(time_constant_s)
+        self.bias_rad = np.radians(np.asarray(gyro_bias_dps, dtype=float).reshape(3))
+        self.mount = (
+            np.eye(3)
+            if level_reference is None
+            else rotation_aligning(level_reference, (0.0, 0.0, 1.0))
+        )
+        self.accel_gate = accel_gate
+        self.u: NDArray[np.float64] | None = None
+
+    def reset(self) -> None:
+        self.u = None
+
+    def update(self, gyro_dps: ArrayLike, accel_ms2: ArrayLike, dt_s: float) -> tuple[float, float]:
+        """Advance by ``dt_s`` seconds; return (alpha_rad, theta_rad)."""
+        omega = self.mount @ (np.radians(np.asarray(gyro_dps, dtype=float)) - self.bias_rad)
+        accel = self.mount @ np.asarray(accel_ms2, dtype=float)
+        norm = float(np.linalg.norm(accel))
+        usable = math.isfinite(norm) and (
+            abs(norm / STANDARD_GRAVITY_MS2 - 1.0) <= self.accel_gate
+        )
+        if self.u is None:
+            if not usable:
+                return math.nan, math.nan
+            self.u = accel / norm
+            return tilt_from_gravity(self.u)
+        if dt_s > 0 and np.isfinite(omega).all():
+            self.u = _rotate(self.u, -omega * dt_s)
+        if usable and dt_s > 0:
+            self.u = _slerp(self.u, accel / norm, dt_s / (self.tau + dt_s))
+        return tilt_from_gravity(self.u)

@@ -1,0 +1,26 @@
+"""Durable run database: SQLite in WAL mode, batched writer, CSV export.
+
+``RunDatabase`` owns the schema and run metadata; ``SampleWriter`` batches sample and event
+rows on a background thread and commits at least every ``commit_interval_s`` (default
+0.1 s, half the 200 ms the issue allows, so scheduling jitter stays inside the budget).
+"""
+
+from hardware.recorder.database import (
+    EXIT_STATUSES,
+    SCHEMA_VERSION,
+    RunDatabase,
+    RunSummary,
+)
+from hardware.recorder.rows import SAMPLE_COLUMNS, EventRow, SampleRow
+from hardware.recorder.writer import SampleWriter
+
+__all__ = [
+    "EXIT_STATUSES",
+    "SAMPLE_COLUMNS",
+    "SCHEMA_VERSION",
+    "EventRow",
+    "RunDatabase",
+    "RunSummary",
+    "SampleRow",
+    "SampleWriter",
+]

@@ -1,0 +1,106 @@
+"""Benchmark: vectorized forward and inverse chains against a plain Python loop.
+
+Run ``python -m model.benchmark [--size N] [--json]`` or ``pasoro model bench [--json]``.
+
+Both chains are elementwise numpy (ufuncs, no BLAS/LAPACK), which numpy runs on one thread
+whatever OPENBLAS/OMP settings say; the report includes CPU time / wall time to show it.
+The peer, measured in the same run, is a Python loop calling the same public functions
+on one pose at a time; it runs on a smaller sample and is scaled per pose.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+
+import numpy as np
+
+from model.chain import forward_chain, inverse_chain
+from model.parameters import DEFAULT_PARAMETERS
+
+
+def _timed(fn, repeats: int) -> tuple[float, float]:
+    """Best wall time and its CPU time over ``repeats`` runs (s)."""
+    best = (float("inf"), 0.0)
+    for _ in range(repeats):
+        wall0, cpu0 = time.perf_counter(), time.process_time()
+        fn()
+        wall, cpu = time.perf_counter() - wall0, time.process_time() - cpu0
+        if wall < best[0]:
+            best = (wall, cpu)
+    return best
+
+
+def run(size: int = 1_000_000, loop_size: int = 2_000, repeats: int = 3, seed: int = 0) -> dict:
+    """Measure poses/s of both chains, vectorized and looped; return a JSON-ready dict."""
+    rng = np.random.default_rng(seed)
+    law = DEFAULT_PARAMETERS.law
+    pressures = rng.uniform(law.min_pressure_kpa, law.max_pressure_kpa, (size, 3))
+    fwd = forward_chain(pressures)
+    theta, alpha, length = fwd.theta_rad, fwd.alpha_rad, fwd.length_mm
+    small = slice(0, min(loop_size, size))
+
+    def loop_forward() -> None:
+        for p in pressures[small]:
+            forward_chain(p)
+
+    def loop_inverse() -> None:
+        for t, a, s in zip(theta[small], alpha[small], length[small], strict=True):
+            inverse_chain(t, a, s)
+
+    n_loop = pressures[small].shape[0]
+    rows = {}
+    for name, vector, loop in (
+        ("forward", lambda: forward_chain(pressures), loop_forward),
+        ("inverse", lambda: inverse_chain(theta, alpha, length), loop_inverse),
+    ):
+        wall, cpu = _timed(vector, repeats)
+        loop_wall, _ = _timed(loop, 1)
+        rate, loop_rate = size / wall, n_loop / loop_wall
+        rows[name] = {
+            "poses": size,
+            "repeats": repeats,
+            "seconds": wall,
+            "poses_per_s": rate,
+            "cpu_over_wall": cpu / wall,
+            "loop_poses": n_loop,
+            "loop_poses_per_s": loop_rate,
+            "speedup_vs_loop": rate / loop_rate,
+        }
+    check = inverse_chain(theta, alpha, length)
+    rows["round_trip_max_error_kpa"] = float(np.nanmax(np.abs(check.pressures_kpa - pressures)))
+    rows["targets"] = {"forward_poses_per_s": 1_000_000, "inverse_poses_per_s": 200_000}
+    return rows
+
+
+def table(result: dict) -> str:
+    """Human-readable table of :func:`run`'s result."""
+    lines = [
+        f"{'chain':8} {'poses':>9} {'vector poses/s':>15} {'cpu/wall':>9} "
+        f"{'loop poses/s':>13} {'speedup':>8}"
+    ]
+    for name in ("forward", "inverse"):
+        r = result[name]
+        lines.append(
+            f"{name:8} {r['poses']:>9} {r['poses_per_s']:>15,.0f} {r['cpu_over_wall']:>9.2f} "
+            f"{r['loop_poses_per_s']:>13,.0f} {r['speedup_vs_loop']:>7.0f}x"
+        )
+    lines.append(f"round trip max |P - P'| = {result['round_trip_max_error_kpa']:.2e} kPa")
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m model.benchmark``."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--size", type=int, default=1_000_000, help="poses per vectorized run")
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
+    args = parser.parse_args(argv)
+    result = run(size=args.size)
+    print(json.dumps(result) if args.json else table(result))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
