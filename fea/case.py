@@ -106,7 +106,7 @@ class MaterialSpec(_Strict):
     c10_mpa: Annotated[float, Field(gt=0, allow_inf_nan=False)] | None = None
     c20_mpa: Annotated[float, Field(allow_inf_nan=False)] | None = None
     c30_mpa: Annotated[float, Field(allow_inf_nan=False)] | None = None
-    incompressible: bool | None = None
+    incompressible: Annotated[bool, Field(strict=True)] | None = None
     bulk_modulus_mpa: Annotated[float, Field(gt=0, allow_inf_nan=False)] | None = None
     youngs_modulus_mpa: Annotated[float, Field(gt=0, allow_inf_nan=False)] | None = None
     poisson_ratio: Annotated[float, Field(gt=-1, lt=0.5)] | None = None
@@ -188,10 +188,13 @@ class SolverSpec(_Strict):
     linear_solver: Literal["auto", "pardiso", "superlu"] = "auto"
 
 
+StrictBool = Annotated[bool, Field(strict=True)]
+
+
 class OutputSpec(_Strict):
-    vtu: bool = True
-    png: bool = True
-    every_step: bool = True
+    vtu: StrictBool = True
+    png: StrictBool = True
+    every_step: StrictBool = True
 
 
 class Case(_Strict):
@@ -311,8 +314,10 @@ _MESSAGES = {
 
 
 def _format(value: Any) -> str:
-    if isinstance(value, dict):
+    if isinstance(value, dict) or value == "{...}":
         return "{...}"
+    if value == "[...]":
+        return value
     if isinstance(value, str):
         return repr(value)
     return str(value)

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import argparse
 import math
+from pathlib import Path
 
 MODE_CHOICES = ("uniaxial", "equibiaxial", "pure_shear")
 
@@ -30,7 +31,12 @@ def register_fit(group: argparse._SubParsersAction, common: argparse.ArgumentPar
             "residuals, the strain range used, and a Drucker stability check."
         ),
     )
-    p.add_argument("file", metavar="FILE", help="test data CSV (see above)")
+    p.add_argument(
+        "file",
+        metavar="FILE",
+        help="test data CSV (see above), or a library name (e.g. dragon-skin-30) to re-fit "
+        "the data shipped with pasoro",
+    )
     p.add_argument(
         "--strain-max",
         type=float,
@@ -46,6 +52,11 @@ def register_fit(group: argparse._SubParsersAction, common: argparse.ArgumentPar
         help="mode(s) to fit, repeatable (default: every mode in FILE)",
     )
     p.add_argument("--png", metavar="OUT", help="write a PNG of the data against the fit")
+    p.add_argument(
+        "--residuals",
+        action="store_true",
+        help="also print, per mode, the stretch and residual (data - fit, MPa) of each fit point",
+    )
     p.add_argument(
         "--stability-range",
         type=float,
@@ -63,6 +74,21 @@ def _as_flag_error(exc: ValueError) -> ValueError:
         if text.startswith(f"{name} = "):
             return ValueError(flag + text[len(name) :])
     return exc
+
+
+def _resolve_file(file: str) -> Path:
+    """``file`` itself if it exists, else the shipped data of the library entry so named."""
+    path = Path(file)
+    if path.exists():
+        return path
+    from fea.materials.library import available_materials, normalize_name, source_data_path
+
+    if normalize_name(file) in available_materials():
+        try:
+            return source_data_path(file)
+        except ValueError:
+            pass
+    return path  # the reader reports "no such file", naming FILE
 
 
 def fit_material_command(args: argparse.Namespace) -> dict:
@@ -83,16 +109,22 @@ def fit_material_command(args: argparse.Namespace) -> dict:
     from fea.materials.stability import check_stability
     from fea.materials.testdata import read_test_data
 
-    data = read_test_data(args.file)
+    path = _resolve_file(args.file)
+    data = read_test_data(path)
     modes = tuple(dict.fromkeys(args.mode)) if args.mode else None
     try:
         fit = fit_yeoh(data, strain_max, args.order, modes)
     except ValueError as exc:
         raise _as_flag_error(exc) from None
-    result = {"file": str(args.file), "format": data.file_format, "material": data.material}
+    result = {"file": str(path), "format": data.file_format, "material": data.material}
     result.update(fit.as_dict())
     stability = check_stability(*fit.coefficients, lo, hi, name=data.material or data.source)
     result["stability"] = stability.as_dict()
+    if args.residuals:
+        result["residuals_mpa"] = {
+            mode: {"stretch": stretch, "residual_mpa": residual}
+            for mode, (stretch, residual) in fit.residuals_mpa.items()
+        }
     if args.png:
         result["png"] = str(plot_fit(fit, data, args.png))
     return result

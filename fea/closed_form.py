@@ -123,7 +123,9 @@ def inner_pressure(
         R = (r**n - c) ** (1.0 / n)
         return stress_difference(shape, r / R, material) / r
 
-    value, _ = quad(integrand, a, b, epsabs=0.0, epsrel=_QUAD_TOL, limit=200)
+    # epsabs: 1e-15 of the modulus scale, so near-zero pressures (lambda_a ~ 1) converge too
+    tiny = 1e-15 * abs(material.c10_mpa)
+    value, _ = quad(integrand, a, b, epsabs=tiny, epsrel=_QUAD_TOL, limit=200)
     return k * value
 
 

@@ -123,6 +123,46 @@ def _cross_outer(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return a[..., :, None, None, :] * np.swapaxes(b, -1, -2)[..., None, :, :, None]
 
 
+@dataclass
+class Tangent:
+    """dP/dF in the structured form every term of this energy has (no 81-component array):
+
+    ``A = dd D⊗D + fh (F⊗H + H⊗F) + hh H⊗H + ii I⊠I + hxh H⊙H``
+
+    with (I⊠I)_iJkL = d_ik d_JL and (H⊙H)_iJkL = H_iL H_kJ. Coefficients have the leading
+    (point) shape; ``fea.forms.element_stiffness`` contracts each term with its own cheap
+    pattern (rank-1 products, a gradient Gram matrix, spatial gradients).
+    """
+
+    F: np.ndarray
+    H: np.ndarray
+    D: np.ndarray
+    dd: np.ndarray
+    fh: np.ndarray
+    hh: np.ndarray
+    ii: np.ndarray
+    hxh: np.ndarray
+
+    def full(self) -> np.ndarray:
+        """The 4th-order tensor A[..., i, J, k, L] (for tests and small problems)."""
+        c = lambda a: np.asarray(a)[..., None, None, None, None]  # noqa: E731
+        eye = np.eye(3)
+        ii = np.einsum("ik,JL->iJkL", eye, eye)
+        F, H, D = self.F, self.H, self.D
+        return (
+            c(self.dd) * _outer(D, D)
+            + c(self.fh) * (_outer(F, H) + _outer(H, F))
+            + c(self.hh) * _outer(H, H)
+            + c(self.ii) * ii
+            + c(self.hxh) * _cross_outer(H, H)
+        )
+
+    def add(self, hh: np.ndarray, hxh: np.ndarray) -> Tangent:
+        """A copy with extra H⊗H and H⊙H coefficients (volumetric / pressure terms)."""
+        return Tangent(self.F, self.H, self.D, self.dd, self.fh, self.hh + hh, self.ii,
+                       self.hxh + hxh)
+
+
 def yeoh_isochoric(
     F: np.ndarray,
     c10: np.ndarray | float,
@@ -130,11 +170,11 @@ def yeoh_isochoric(
     c30: np.ndarray | float,
     tangent: bool = True,
     kinematics: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
-    """Isochoric Yeoh energy W (MPa), stress P and tangent A (or None).
+) -> tuple[np.ndarray, np.ndarray, Tangent | None]:
+    """Isochoric Yeoh energy W (MPa), stress P and tangent (or None).
 
-    dI1bar/dF = J^-2/3 (2F - 2/3 I1 H); d2I1bar/dF2 = J^-2/3 [2 I⊠I - 4/3 (F⊗H + H⊗F)
-    + 4/9 I1 H⊗H + 2/3 I1 H⊙H] with (H⊙H)_iJkL = H_iL H_kJ.
+    dI1bar/dF = D = J^-2/3 (2F - 2/3 I1 H); d2I1bar/dF2 = J^-2/3 [2 I⊠I - 4/3 (F⊗H + H⊗F)
+    + 4/9 I1 H⊗H + 2/3 I1 H⊙H]; A = W'' D⊗D + W' d2I1bar/dF2.
     """
     J, H, I1 = invariants(F) if kinematics is None else kinematics
     jm23 = np.cbrt(J) ** -2
@@ -146,52 +186,41 @@ def yeoh_isochoric(
     if not tangent:
         return W, P, None
     W11 = 2.0 * c20 + 6.0 * c30 * x
-    eye = np.eye(3)
-    d2 = 2.0 * np.einsum("ik,JL->iJkL", eye, eye)
-    d2 = d2 - (4.0 / 3.0) * (_outer(F, H) + _outer(H, F))
-    i1 = I1[..., None, None, None, None]
-    d2 = d2 + (4.0 / 9.0) * i1 * _outer(H, H) + (2.0 / 3.0) * i1 * _cross_outer(H, H)
-    A = np.asarray(W11)[..., None, None, None, None] * _outer(D, D)
-    A = A + (np.asarray(W1) * jm23)[..., None, None, None, None] * d2
-    return W, P, A
+    s = W1 * jm23
+    zero = np.zeros_like(J)
+    return W, P, Tangent(F, H, D, W11 + zero, -(4.0 / 3.0) * s, (4.0 / 9.0) * I1 * s,
+                         2.0 * s, (2.0 / 3.0) * I1 * s)
 
 
 def volumetric_penalty(
     F: np.ndarray,
     bulk: np.ndarray | float,
-    tangent: bool = True,
     kinematics: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
-    """U = K/2 (J-1)^2 (MPa), P = K (J-1) J H and A = dP/dF (displacement formulation)."""
+) -> tuple[np.ndarray, np.ndarray, tuple[np.ndarray, np.ndarray]]:
+    """U = K/2 (J-1)^2 (MPa), P = K (J-1) J H, and the tangent's (hh, hxh) coefficients.
+
+    dP/dF = K (2J-1) J H⊗H - K (J-1) J H⊙H.
+    """
     J, H, _ = invariants(F) if kinematics is None else kinematics
     dU = bulk * (J - 1.0)
     U = 0.5 * dU * (J - 1.0)
     P = (dU * J)[..., None, None] * H
-    if not tangent:
-        return U, P, None
-    hh = _outer(H, H)
-    A = ((bulk * J + dU) * J)[..., None, None, None, None] * hh
-    A = A - (dU * J)[..., None, None, None, None] * _cross_outer(H, H)
-    return U, P, A
+    return U, P, ((bulk * J + dU) * J, -dU * J)
 
 
 def pressure_coupling(
     F: np.ndarray,
     p: np.ndarray,
-    tangent: bool = True,
     kinematics: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray | None, np.ndarray]:
+) -> tuple[np.ndarray, np.ndarray, tuple[np.ndarray, np.ndarray], np.ndarray]:
     """Mixed-formulation terms of the energy ``-p (J-1)``.
 
-    Returns (J, P = -p J H, A = dP/dF at fixed p (or None), dP/dp = -J H).
+    Returns (J, P = -p J H, (hh, hxh) of dP/dF = -p J (H⊗H - H⊙H) at fixed p, dP/dp = -J H).
     """
     J, H, _ = invariants(F) if kinematics is None else kinematics
     JH = J[..., None, None] * H
     P = -p[..., None, None] * JH
-    A = None
-    if tangent:
-        A = (-p * J)[..., None, None, None, None] * (_outer(H, H) - _cross_outer(H, H))
-    return J, P, A, -JH
+    return J, P, (-p * J, p * J), -JH
 
 
 def small_strain_moduli(material: Material) -> tuple[float, float]:

@@ -27,6 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 import skfem
 
+from fea.constitution import Tangent
 from fea.problem import Analysis
 
 
@@ -110,9 +111,11 @@ def virtual_contract(pd: PointData, S: np.ndarray) -> np.ndarray:
     = sum_I S_cI dphi_a/dX_I (+ [c = 0] S_33 phi_a / R in axisymmetry).
     """
     dim = pd.dim
-    out = np.einsum("eqaI,eq...cI->eq...ac", pd.grad, S[..., :dim, :dim])
+    extra = S.ndim - 4
+    grad_t = np.swapaxes(pd.grad, -1, -2)  # (e, q, I, a)
+    grad_t = grad_t.reshape(grad_t.shape[:2] + (1,) * extra + grad_t.shape[2:])
+    out = np.swapaxes(np.matmul(S[..., :dim, :dim], grad_t), -1, -2)
     if pd.hoop is not None:
-        extra = S.ndim - 4
         hoop = pd.hoop.reshape(pd.hoop.shape[:2] + (1,) * extra + pd.hoop.shape[2:])
         out[..., 0] += hoop * S[..., 2, 2][..., None]
     return out
@@ -123,18 +126,49 @@ def integrate(pd: PointData, T: np.ndarray) -> np.ndarray:
     return np.einsum("eq...,eq->e...", T, pd.weight)
 
 
-def element_stiffness(pd: PointData, A: np.ndarray) -> np.ndarray:
-    """K[e, a, c, b, d] = integral dF(a, c) : A : dF(b, d) for A (e, q, 3, 3, 3, 3).
+def _sum_outer(V: np.ndarray, W: np.ndarray) -> np.ndarray:
+    """sum_t V[e, t, i] W[e, t, j] as one batched matrix product -> (e, i, j)."""
+    return np.matmul(np.swapaxes(V, 1, 2), W)
 
-    The inner sum over (points, gradient index) is a batched matrix product per element.
+
+def element_stiffness(pd: PointData, tangent: Tangent) -> np.ndarray:
+    """K[e, a, c, b, d] = integral dF(a, c) : A : dF(b, d), A in ``Tangent``'s structured form.
+
+    Rank-1 terms S⊗T give vc(S) ⊗ vc(T); I⊠I gives delta_cd (grad phi_a . grad phi_b) (+ the
+    hoop-hoop product); H⊙H gives h_ad h_bc with the spatial gradients h_a = H grad phi_a
+    (+ hoop-hoop times H33^2). Each is one batched matrix product per element over the points.
     """
     dim = pd.dim
-    T = virtual_contract(pd, A)  # (e, q, c, I, b, d): trial side contracted
     ne, nq, na = pd.value.shape
-    Tm = T[:, :, :dim, :dim].transpose(0, 2, 4, 5, 1, 3).reshape(ne, dim, na * dim, nq * dim)
-    Gw = (pd.grad * pd.weight[..., None, None]).transpose(0, 1, 3, 2).reshape(ne, 1, nq * dim, na)
-    K = np.matmul(Tm, Gw).reshape(ne, dim, na, dim, na).transpose(0, 4, 1, 2, 3)
+    n = na * dim
+    w = pd.weight
+    t = tangent
+    vD = virtual_contract(pd, t.D).reshape(ne, nq, n)
+    vF = virtual_contract(pd, t.F).reshape(ne, nq, n)
+    vH = virtual_contract(pd, t.H).reshape(ne, nq, n)
+    V = np.concatenate([vD, vF, vH], axis=1)
+    Wm = np.concatenate(
+        [
+            (w * t.dd)[..., None] * vD,
+            (w * t.fh)[..., None] * vH,
+            (w * t.fh)[..., None] * vF + (w * t.hh)[..., None] * vH,
+        ],
+        axis=1,
+    )
+    K = _sum_outer(V, Wm).reshape(ne, na, dim, na, dim)
+    # I⊠I: Gram matrix of the reference gradients on the component diagonal
+    G = pd.grad
+    gram = _sum_outer(
+        np.swapaxes(G, 2, 3).reshape(ne, nq * dim, na),
+        (np.swapaxes(G, 2, 3) * (w * t.ii)[..., None, None]).reshape(ne, nq * dim, na),
+    )
+    for c in range(dim):
+        K[:, :, c, :, c] += gram
+    # H⊙H: h_ad h_bc with h[e, q, a, k] = sum_J H_kJ dphi_a/dX_J
+    h = np.matmul(G, np.swapaxes(t.H[..., :dim, :dim], -1, -2))
+    hh = _sum_outer(h.reshape(ne, nq, n), ((w * t.hxh)[..., None, None] * h).reshape(ne, nq, n))
+    K += hh.reshape(ne, na, dim, na, dim).transpose(0, 1, 4, 3, 2)
     if pd.hoop is not None:
-        hw = pd.hoop * pd.weight[..., None]
-        K[:, :, 0] += np.einsum("eqa,eqbd->eabd", hw, T[:, :, 2, 2])
+        coef = w * (t.ii + t.hxh * t.H[..., 2, 2] ** 2)
+        K[:, :, 0, :, 0] += _sum_outer(pd.hoop, coef[..., None] * pd.hoop)
     return K

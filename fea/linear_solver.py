@@ -15,6 +15,8 @@ symmetry planes); it is tested numerically on the first loaded tangent.
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
@@ -68,10 +70,18 @@ class SubPattern:
 
 
 def pardiso_available() -> bool:
+    """True if pypardiso imports and finds MKL.
+
+    pypardiso searches the whole environment for ``mkl_rt`` on every new solver (~0.3 s);
+    the path its module-level solver found is reused through PYPARDISO_MKL_RT.
+    """
     try:
-        import pypardiso  # noqa: F401
+        import pypardiso
     except (ImportError, OSError):
         return False
+    name = getattr(getattr(pypardiso.ps, "libmkl", None), "_name", None)
+    if name and "PYPARDISO_MKL_RT" not in os.environ:
+        os.environ["PYPARDISO_MKL_RT"] = name
     return True
 
 

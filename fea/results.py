@@ -182,9 +182,12 @@ def render_png(vtu_path: Path, png_path: Path, dim: int) -> Path:
     """Off-screen picture of the deformed shape colored by von Mises (pyvista)."""
     import pyvista as pv
 
+    import vtk
+
+    vtk.vtkObject.GlobalWarningDisplayOff()  # "bad X server connection" etc. on headless hosts
     grid = pv.read(str(vtu_path))
     warped = grid.warp_by_vector("displacement_mm", factor=1.0)
-    surface = warped.extract_surface(nonlinear_subdivision=3)
+    surface = warped.extract_surface(algorithm="dataset_surface", nonlinear_subdivision=3)
     plotter = pv.Plotter(off_screen=True, window_size=(1000, 800))
     plotter.add_mesh(
         surface,
@@ -193,8 +196,8 @@ def render_png(vtu_path: Path, png_path: Path, dim: int) -> Path:
         show_edges=False,
         scalar_bar_args={"title": "von Mises (MPa)"},
     )
-    plotter.add_mesh(grid.extract_feature_edges() if dim == 3 else grid.extract_surface()
-                     .extract_feature_edges(), color="grey", line_width=1, opacity=0.5)
+    outline = grid.extract_surface(algorithm="dataset_surface").extract_feature_edges()
+    plotter.add_mesh(outline, color="grey", line_width=1, opacity=0.5)
     if dim == 2:
         plotter.view_xy()
     else:

@@ -74,17 +74,17 @@ def process_warnings(mold_material: str, core_mold_material: str, core_material:
     core = CORE_MATERIALS[core_material]
     core_mold = MOLD_MATERIALS[core_mold_material]
     if core.pour_c > core_mold.softening_c:
-        better = sorted(
-            n for n, m in MOLD_MATERIALS.items() if m.softening_c >= core.pour_c
-        )
+        better = sorted(n for n, m in MOLD_MATERIALS.items() if m.softening_c >= core.pour_c)
         warnings.append(
             f"{core.name} is poured at about {core.pour_c:.0f} C into a {core_mold.name} core "
             f"mold that softens near {core_mold.softening_c:.0f} C: print the core mold in "
             f"{' / '.join(better)} (or cast a silicone core mold)"
         )
     outer = MOLD_MATERIALS[mold_material]
-    if SILICONE_POUR_C > outer.softening_c:  # cannot happen with the table, kept for new rows
-        warnings.append(f"silicone poured at {SILICONE_POUR_C} C softens the {outer.name} mold")
+    if outer.softening_c < SILICONE_POUR_C + 20.0:
+        warnings.append(
+            f"the {outer.name} outer mold softens near {outer.softening_c:.0f} C: no heat cure"
+        )
     if core.melt_c <= SILICONE_POUR_C + 10.0:
         warnings.append(
             f"{core.name} melts at {core.melt_c:.0f} C, too close to the silicone's "
@@ -95,14 +95,13 @@ def process_warnings(mold_material: str, core_mold_material: str, core_material:
 
 def _ray_hits(
     origins: np.ndarray, directions: np.ndarray, triangles: np.ndarray, chunk: int = 64
-) -> np.ndarray:
-    """Nearest positive hit distance of each ray on the triangles (inf if none).
-
-    Moller-Trumbore intersection, vectorised over rays x triangles in chunks of rays.
-    """
+) -> tuple[np.ndarray, np.ndarray]:
+    """Nearest positive hit distance of each ray on the triangles (inf if none) and the index
+    of the triangle hit (-1 if none): Moller-Trumbore, vectorised over rays x triangles."""
     v0, v1, v2 = triangles[:, 0], triangles[:, 1], triangles[:, 2]
     e1, e2 = v1 - v0, v2 - v0
-    out = np.full(len(origins), np.inf)
+    dist = np.full(len(origins), np.inf)
+    index = np.full(len(origins), -1)
     for start in range(0, len(origins), chunk):
         o = origins[start : start + chunk, None, :]
         d = directions[start : start + chunk, None, :]
@@ -116,18 +115,30 @@ def _ray_hits(
         v = np.einsum("rtk,rtk->rt", d, q) * inv
         t = np.einsum("tk,rtk->rt", e2, q) * inv
         hit = ok & (u >= 0) & (v >= 0) & (u + v <= 1) & (t > 1e-6)
-        out[start : start + chunk] = np.where(hit, t, np.inf).min(axis=1)
-    return out
+        t = np.where(hit, t, np.inf)
+        best = t.argmin(axis=1)
+        dist[start : start + chunk] = t[np.arange(len(best)), best]
+        index[start : start + chunk] = np.where(np.isfinite(dist[start : start + chunk]), best, -1)
+    return dist, index
 
 
-def min_wall_thickness_mm(
+#: Opposite faces closer than this to parallel form a *wall*; a ray that meets a face at a
+#: steeper angle crossed a tooth or an edge (the negative of a V fold, a fillet), whose
+#: thinness near its crest is the shape itself, not a wall that can be too thin.
+WALL_FACE_ANGLE_DEG = 30.0
+
+
+def wall_thickness_samples_mm(
     vertices: np.ndarray, faces: np.ndarray, samples: int = 600, seed: int = 0
-) -> float:
-    """Smallest local wall thickness of a closed triangle mesh, mm.
+) -> np.ndarray:
+    """Local wall thickness (mm) at ``samples`` area-weighted random points of a closed mesh.
 
-    Rays start just inside the surface at area-weighted random face points and run along the
-    inverted outward normal; the distance to the first hit is the local thickness there. It
-    is a sampled estimate (an upper bound of the true minimum); ``seed`` makes it repeatable.
+    Rays start just inside the surface and run along the inverted outward normal; the distance
+    to the first face hit is the local thickness there if that face is within
+    ``WALL_FACE_ANGLE_DEG`` of parallel to the start face (a wall), else inf (a tooth or an
+    edge, see :data:`WALL_FACE_ANGLE_DEG`), inf also where a ray escapes. The points are
+    area-weighted, so the share of samples below a limit estimates the share of the surface
+    area; ``seed`` makes it repeatable.
     """
     tri = np.asarray(vertices, dtype=float)[np.asarray(faces)]
     normal = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
@@ -144,9 +155,35 @@ def min_wall_thickness_mm(
     points = t[:, 0] + a[:, None] * (t[:, 1] - t[:, 0]) + b[:, None] * (t[:, 2] - t[:, 0])
     directions = -normal[pick]
     origins = points + 1e-4 * directions
-    hits = _ray_hits(origins, directions, tri)
-    finite = hits[np.isfinite(hits)]
-    return float(finite.min()) if finite.size else float("nan")
+    dist, index = _ray_hits(origins, directions, tri)
+    hit = index >= 0
+    facing = np.zeros(len(pick), dtype=bool)
+    facing[hit] = np.einsum("ij,ij->i", normal[index[hit]], normal[pick][hit]) < -np.cos(
+        np.radians(WALL_FACE_ANGLE_DEG)
+    )
+    return np.where(facing, dist, np.inf)
+
+
+#: Share of the surface allowed below the minimum wall (sampling noise at wall ends).
+THIN_SHARE_LIMIT = 0.01
+
+
+def wall_report(
+    vertices: np.ndarray,
+    faces: np.ndarray,
+    min_wall_mm: float = FDM_MIN_WALL_MM,
+    samples: int = 600,
+) -> dict[str, float | bool]:
+    """Sampled minimum wall, the surface share below ``min_wall_mm`` and the verdict."""
+    t = wall_thickness_samples_mm(vertices, faces, samples)
+    finite = t[np.isfinite(t)]
+    share = float(np.mean(t < min_wall_mm))
+    return {
+        "min_wall_mm": float(finite.min()) if finite.size else float("nan"),
+        "thin_area_share": share,
+        "min_wall_limit_mm": float(min_wall_mm),
+        "min_wall_ok": bool(share <= THIN_SHARE_LIMIT),
+    }
 
 
 def overhang_report(

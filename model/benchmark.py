@@ -70,7 +70,10 @@ def run(size: int = 1_000_000, loop_size: int = 2_000, repeats: int = 3, seed: i
             "speedup_vs_loop": rate / loop_rate,
         }
     check = inverse_chain(theta, alpha, length)
-    rows["round_trip_max_error_kpa"] = float(np.nanmax(np.abs(check.pressures_kpa - pressures)))
+    error = np.abs(check.pressures_kpa - pressures)
+    rows["round_trip_max_error_kpa"] = float(np.nanmax(error))
+    # The law is flat at its top (dL' = 0 at 66.64 kPa): round trips are exact to 1e-9 below.
+    rows["round_trip_max_error_kpa_below_66"] = float(np.nanmax(error[pressures <= 66.0]))
     rows["targets"] = {"forward_poses_per_s": 1_000_000, "inverse_poses_per_s": 200_000}
     return rows
 
@@ -87,7 +90,10 @@ def table(result: dict) -> str:
             f"{name:8} {r['poses']:>9} {r['poses_per_s']:>15,.0f} {r['cpu_over_wall']:>9.2f} "
             f"{r['loop_poses_per_s']:>13,.0f} {r['speedup_vs_loop']:>7.0f}x"
         )
-    lines.append(f"round trip max |P - P'| = {result['round_trip_max_error_kpa']:.2e} kPa")
+    lines.append(
+        f"round trip max |P - P'| = {result['round_trip_max_error_kpa']:.2e} kPa "
+        f"({result['round_trip_max_error_kpa_below_66']:.2e} kPa for P <= 66 kPa)"
+    )
     return "\n".join(lines)
 
 

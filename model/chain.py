@@ -53,8 +53,10 @@ def forward_chain(
             f"law {params.law.coefficients_mm} with fae_rest_length_mm = "
             f"{params.fae_rest_length_mm} gives FAE lengths <= 0: need a longer rest length"
         )
-    attitude = kinematics._attitude(lengths, np.asarray(params.radius_mm, dtype=float))
-    position, rotation = pose._pose(attitude.theta_rad, attitude.alpha_rad, attitude.length_mm)
+    attitude = kinematics.attitude_unchecked(lengths, np.asarray(params.radius_mm, dtype=float))
+    position, rotation = pose.pose_unchecked(
+        attitude.theta_rad, attitude.alpha_rad, attitude.length_mm
+    )
     return ForwardResult(lengths, elongations, *attitude, position, rotation)
 
 
@@ -135,6 +137,21 @@ def inverse_chain(
     return InverseResult(
         inversion.pressure_kpa, feasible, status, elongations, lengths, params
     )
+
+
+def length_at_lowest_pressure(
+    theta_rad: ArrayLike, alpha_rad: ArrayLike, params: RobotParameters = DEFAULT_PARAMETERS
+) -> NDArray[np.float64]:
+    """Central length L (mm) of the bend (theta, alpha) whose shortest FAE is at the law's
+    lowest pressure: the attitude one or two inflated groups reach (section VI).
+
+    From eqs. (1)-(3): ``min_i L_i = L - R alpha max_i cos(theta + phi_i)``.
+    """
+    theta = _checks.as_float_array("theta_rad", theta_rad)
+    alpha = _checks.nonnegative("alpha_rad", alpha_rad)
+    lowest = params.fae_rest_length_mm + law.elongation_range_mm(params.law)[0]
+    reach = np.cos(theta[..., None] + kinematics.PHASES_RAD).max(axis=-1)
+    return lowest + params.radius_mm * alpha * reach
 
 
 def inverse_chain_from_position(

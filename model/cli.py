@@ -20,7 +20,7 @@ _KPA_TO_MPA = 1e-3
 
 
 def parse_triplet(flag: str, text: str) -> np.ndarray:
-    """``"a,b,c"`` -> three finite floats (groups 1, 2, 3), else a ``ValueError`` naming ``flag``."""
+    """``"a,b,c"`` -> three finite floats (groups 1, 2, 3); else ``ValueError`` naming ``flag``."""
     parts = [p.strip() for p in str(text).split(",")]
     try:
         values = [float(p) for p in parts]
@@ -51,6 +51,12 @@ def finite(flag: str, value: float | None, low: float | None = None, high: float
     return value
 
 
+def _radius(args: argparse.Namespace) -> float:
+    """--radius-mm alone (kinematics needs no other parameter)."""
+    radius = finite("--radius-mm", args.radius_mm, 0.0, None, "mm", True)
+    return DEFAULT_PARAMETERS.radius_mm if radius is None else radius
+
+
 def _params(args: argparse.Namespace) -> RobotParameters:
     """Robot parameters from the common flags, each checked with its flag name."""
     d = DEFAULT_PARAMETERS
@@ -58,17 +64,25 @@ def _params(args: argparse.Namespace) -> RobotParameters:
     rest = finite("--rest-length-mm", getattr(args, "rest_length_mm", None), 0.0, None, "mm",
                   True)
     diameter = finite("--diameter-mm", getattr(args, "diameter_mm", None), 0.0, None, "mm", True)
+    the_law = d.law
+    if getattr(args, "law_csv", None) is not None:
+        the_law = _fit_from_csv(args.law_csv, args.law_degree, "--law-csv", "--law-degree").law
     return RobotParameters(
         radius_mm=d.radius_mm if radius is None else radius,
         fae_rest_length_mm=d.fae_rest_length_mm if rest is None else rest,
         faus_per_fae=d.faus_per_fae,
         fae_diameter_mm=d.fae_diameter_mm if diameter is None else diameter,
-        law=d.law,
+        law=the_law,
     )
 
 
 def _add_robot_flags(p: argparse.ArgumentParser, rest: bool = True, diameter: bool = False) -> None:
     d = DEFAULT_PARAMETERS
+    if rest:  # every command that uses the law
+        p.add_argument("--law-csv", help="replace the paper's law by a fit to this CSV of "
+                       "pressure_kpa,elongation_mm rows (FEA or rig data)")
+        p.add_argument("--law-degree", type=int, default=2,
+                       help="polynomial degree of the --law-csv fit (1..6, default 2)")
     p.add_argument("--radius-mm", type=float, default=None,
                    help=f"R, radius of the FAE circle in mm (default {d.radius_mm:g})")
     if rest:
@@ -88,21 +102,20 @@ def _cmd_attitude(args: argparse.Namespace) -> dict:
     lengths = parse_triplet("--lengths-mm", args.lengths_mm)
     if (lengths <= 0).any():
         raise ValueError(f"--lengths-mm = {args.lengths_mm!r} is not allowed: each must be > 0 mm")
-    params = _params(args)
-    att = kinematics.attitude_from_lengths(lengths, params.radius_mm)
-    return _attitude_dict(*att) | {"radius_mm": params.radius_mm}
+    radius = _radius(args)
+    att = kinematics.attitude_from_lengths(lengths, radius)
+    return _attitude_dict(*att) | {"radius_mm": radius}
 
 
 def _cmd_lengths(args: argparse.Namespace) -> dict:
     theta = finite("--theta-deg", args.theta_deg, unit="deg")
     alpha = finite("--alpha-deg", args.alpha_deg, 0.0, 360.0, "deg", high_open=True)
     length = finite("--length-mm", args.length_mm, 0.0, None, "mm", low_open=True)
-    params = _params(args)
+    radius = _radius(args)
     lengths = kinematics.lengths_from_attitude(
-        math.radians(theta), math.radians(alpha), length, params.radius_mm
+        math.radians(theta), math.radians(alpha), length, radius
     )
-    return {"lengths_mm": lengths, "all_positive": bool((lengths > 0).all()),
-            "radius_mm": params.radius_mm}
+    return {"lengths_mm": lengths, "all_positive": bool((lengths > 0).all()), "radius_mm": radius}
 
 
 def _cmd_forward(args: argparse.Namespace) -> dict:
@@ -127,6 +140,9 @@ def _cmd_inverse(args: argparse.Namespace) -> dict:
             raise ValueError("--position-mm is not allowed together with --theta-deg, "
                              "--alpha-deg or --length-mm: give one target")
         position = parse_triplet("--position-mm", args.position_mm)
+        if position[0] == position[1] == 0.0 and position[2] <= 0.0:
+            raise ValueError(f"--position-mm = {args.position_mm!r} is not allowed: on the axis "
+                             "the target needs z > 0 mm (no arc of < 360 deg ends there)")
         att, r = chain.inverse_chain_from_position(position, params)
         target = _attitude_dict(*att)
     else:
@@ -154,7 +170,6 @@ def _cmd_force(args: argparse.Namespace) -> dict:
     params = _params(args)
     theta = math.radians(finite("--theta-deg", args.theta_deg, unit="deg"))
     length = finite("--length-mm", args.length_mm, 0.0, None, "mm", low_open=True)
-    length = params.fae_rest_length_mm if length is None else length
     if args.increments_kpa is not None:
         if args.force_n is not None or args.moment_nmm is not None:
             raise ValueError("--increments-kpa is not allowed together with --force-n or "
@@ -162,18 +177,29 @@ def _cmd_force(args: argparse.Namespace) -> dict:
         alpha = math.radians(finite("--alpha-deg", args.alpha_deg, 0.0, 180.0, "deg",
                                     high_open=True))
         dp_kpa = parse_triplet("--increments-kpa", args.increments_kpa)
+        length = _force_length(theta, alpha, length, params)
         load = statics.load_for_increments(theta, alpha, length, dp_kpa * _KPA_TO_MPA, params)
     elif args.force_n is not None:
         alpha = math.radians(finite("--alpha-deg", args.alpha_deg, 0.0, 90.0, "deg",
                                     high_open=True))
         force = finite("--force-n", args.force_n, unit="N")
         moment = finite("--moment-nmm", args.moment_nmm, unit="N*mm") or 0.0
+        length = _force_length(theta, alpha, length, params)
         load = statics.increments_for_load(theta, alpha, length, force, moment, params)
     else:
         raise ValueError("--increments-kpa or --force-n missing: give increments "
                          "(-> output force) or a required force (-> increments)")
+    increments_kpa = load.increments_mpa / _KPA_TO_MPA
+    base = chain.inverse_chain(theta, alpha, length, params)
+    total = base.pressures_kpa + increments_kpa
+    lo, hi = params.law.min_pressure_kpa, params.law.max_pressure_kpa
     return {
-        "increments_kpa": load.increments_mpa / _KPA_TO_MPA,
+        "increments_kpa": increments_kpa,
+        "base_pressures_kpa": base.pressures_kpa,
+        "base_feasible": bool(base.feasible),
+        "base_reasons": base.reasons,
+        "total_pressures_kpa": total,
+        "total_in_law_range": bool(np.all((total >= lo) & (total <= hi))),
         "force_n": float(load.force_n),
         "moment_nmm": float(load.moment_nmm),
         "out_of_plane_moment_nmm": float(load.out_of_plane_moment_nmm),
@@ -186,8 +212,19 @@ def _cmd_force(args: argparse.Namespace) -> dict:
     }
 
 
+def _force_length(theta: float, alpha: float, length: float | None,
+                  params: RobotParameters) -> float:
+    """--length-mm, or by default the L whose shortest FAE is un-pressurized."""
+    if length is not None:
+        return length
+    return float(chain.length_at_lowest_pressure(theta, alpha, params))
+
+
 def _cmd_workspace(args: argparse.Namespace) -> dict:
     params = _params(args)
+    if not 2 <= args.samples <= workspace.MAX_SAMPLES_PER_GROUP:
+        raise ValueError(f"--samples = {args.samples} is not allowed: integer in "
+                         f"[2, {workspace.MAX_SAMPLES_PER_GROUP}]")
     if args.png is not None:
         png = Path(args.png)
         if png.suffix.lower() != ".png" or not png.parent.exists():
@@ -200,22 +237,32 @@ def _cmd_workspace(args: argparse.Namespace) -> dict:
     return out
 
 
-def read_law_csv(path: str) -> tuple[np.ndarray, np.ndarray]:
+def read_law_csv(path: str, flag: str = "--csv") -> tuple[np.ndarray, np.ndarray]:
     """(pressure_kpa, elongation_mm) columns of a CSV; header row optional."""
     file = Path(path)
     if not file.is_file():
-        raise ValueError(f"--csv = {path!r} is not allowed: no such file")
+        raise ValueError(f"{flag} = {path!r} is not allowed: no such file")
     rows = [r for r in csv.reader(file.read_text().splitlines()) if r and any(c.strip() for c in r)]
     if rows and rows[0][0].strip().lower().startswith("pressure"):
         rows = rows[1:]
     try:
         data = np.array([[float(r[0]), float(r[1])] for r in rows])
     except (ValueError, IndexError) as exc:
-        raise ValueError(f"--csv = {path!r} is not allowed: need rows 'pressure_kpa,"
+        raise ValueError(f"{flag} = {path!r} is not allowed: need rows 'pressure_kpa,"
                          f"elongation_mm' of numbers ({exc})") from exc
     if data.shape[0] == 0:
-        raise ValueError(f"--csv = {path!r} is not allowed: no data rows")
+        raise ValueError(f"{flag} = {path!r} is not allowed: no data rows")
     return data[:, 0], data[:, 1]
+
+
+def _fit_from_csv(path: str, degree: int, csv_flag: str, degree_flag: str) -> law.LawFit:
+    if not 1 <= degree <= 6:
+        raise ValueError(f"{degree_flag} = {degree} is not allowed: integer in [1, 6]")
+    p, e = read_law_csv(path, csv_flag)
+    try:
+        return law.fit_law(p, e, degree)
+    except ValueError as exc:
+        raise ValueError(f"{csv_flag} = {path!r}: {exc}") from exc
 
 
 def _cmd_law(args: argparse.Namespace) -> dict:
@@ -228,13 +275,10 @@ def _cmd_law(args: argparse.Namespace) -> dict:
     the_law: PressureLaw = DEFAULT_PARAMETERS.law
     out: dict = {}
     if args.csv is not None:
-        if not 1 <= args.degree <= 6:
-            raise ValueError(f"--degree = {args.degree} is not allowed: integer in [1, 6]")
-        p, e = read_law_csv(args.csv)
-        fit = law.fit_law(p, e, args.degree)
+        fit = _fit_from_csv(args.csv, args.degree, "--csv", "--degree")
         the_law = fit.law
         out |= {"r_squared": fit.r_squared, "rms_mm": fit.rms_mm,
-                "residuals_mm": fit.residuals_mm, "points": int(p.size)}
+                "residuals_mm": fit.residuals_mm, "points": int(fit.residuals_mm.size)}
     elif args.pressure_kpa is not None:
         p = finite("--pressure-kpa", args.pressure_kpa, unit="kPa")
         law.check_pressures("--pressure-kpa", p, the_law)
@@ -303,7 +347,8 @@ def register(group: argparse._SubParsersAction, common: argparse.ArgumentParser)
     p.add_argument("--alpha-deg", type=float, required=True,
                    help="fixed bending angle in deg; < 90 for --force-n")
     p.add_argument("--length-mm", type=float, default=None,
-                   help="central length L in mm (default: the FAE rest length)")
+                   help="central length L in mm (default: the L at which the shortest FAE is "
+                   "at the law's lowest pressure, as when one or two groups bend the robot)")
     p.add_argument("--increments-kpa", help="dP1,dP2,dP3 in kPa -> output force")
     p.add_argument("--force-n", type=float, help="required output force F1 in N -> increments")
     p.add_argument("--moment-nmm", type=float, help="required output moment M in N*mm "

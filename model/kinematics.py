@@ -36,8 +36,9 @@ PHASES_RAD = np.array([4.0 * math.pi / 3.0, 2.0 * math.pi / 3.0, 0.0])
 #: Azimuth of each FAE's centre on the platform circle (FAE 1, 2, 3) consistent with eqs. (1)-(3).
 AZIMUTHS_RAD = np.array([2.0 * math.pi / 3.0, 4.0 * math.pi / 3.0, 0.0])
 
-#: Below this bending angle (rad) the bending direction theta is reported as undefined.
-THETA_UNDEFINED_BELOW_RAD = 1e-12
+#: theta is reported undefined where ``R * alpha`` is below this fraction of the largest length
+#: (length differences that small are round-off, not a bend).
+THETA_UNDEFINED_RELATIVE = 1e-12
 
 _SQRT3 = math.sqrt(3.0)
 
@@ -80,15 +81,15 @@ def lengths_from_attitude(
     return length[..., None] - r_alpha * np.cos(theta[..., None] + PHASES_RAD)
 
 
-def _attitude(lengths: NDArray[np.float64], radius: NDArray[np.float64]) -> Attitude:
+def attitude_unchecked(lengths: NDArray[np.float64], radius: NDArray[np.float64]) -> Attitude:
+    """:func:`attitude_from_lengths` without input checks (for callers that checked)."""
     l1, l2, l3 = lengths[..., 0], lengths[..., 1], lengths[..., 2]
     along = (l1 + l2 - 2.0 * l3) / 3.0  # R alpha cos(theta)
     across = (l2 - l1) / _SQRT3  # R alpha sin(theta)
     r_alpha = np.hypot(along, across)
     alpha = r_alpha / radius
-    # Relative threshold: differences below ~1e-12 of the lengths are round-off, not a bend.
     scale = np.maximum(np.abs(lengths).max(axis=-1), 1.0)
-    defined = r_alpha > THETA_UNDEFINED_BELOW_RAD * scale
+    defined = r_alpha > THETA_UNDEFINED_RELATIVE * scale
     theta = np.where(defined, np.arctan2(across, along), 0.0)
     return Attitude(theta, alpha, (l1 + l2 + l3) / 3.0, defined)
 
@@ -102,7 +103,7 @@ def attitude_from_lengths(lengths_mm: ArrayLike, radius_mm: ArrayLike) -> Attitu
     lengths = _checks.triplets("lengths_mm", lengths_mm)
     lengths = _checks.positive("lengths_mm", lengths)
     radius = _checks.positive("radius_mm", radius_mm)
-    return _attitude(lengths, radius)
+    return attitude_unchecked(lengths, radius)
 
 
 def attitude_from_lengths_paper_eq5(

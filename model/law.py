@@ -23,7 +23,7 @@ from numpy.polynomial import polynomial as npoly
 from numpy.typing import ArrayLike, NDArray
 
 from model import _checks
-from model.parameters import PressureLaw
+from model.parameters import PressureLaw, first_maximum_kpa
 
 #: Elongations within this distance (mm) outside the law's range are round-off: they map
 #: to the range end instead of being reported infeasible (1e-9 mm is far below any tolerance
@@ -44,7 +44,9 @@ def _horner(coeffs: tuple[float, ...], x: NDArray[np.float64]) -> NDArray[np.flo
     return result
 
 
-def elongation_unchecked(law: PressureLaw, pressure_kpa: NDArray[np.float64]) -> NDArray[np.float64]:
+def elongation_unchecked(
+    law: PressureLaw, pressure_kpa: NDArray[np.float64]
+) -> NDArray[np.float64]:
     """dL(P) in mm without range checks (for callers that checked already)."""
     return _horner(effective_coefficients(law), pressure_kpa)
 
@@ -217,8 +219,8 @@ def fit_law(
     ss_res = float(np.sum(residuals**2))
     r_squared = 1.0 - ss_res / ss_tot if ss_tot > 0.0 else (1.0 if ss_res == 0.0 else 0.0)
     lo, hi = float(p.min()), float(p.max())
-    peak = PressureLaw(tuple(coeffs), 0.0, None)._default_max() if degree > 1 else math.inf
-    hi = min(hi, peak)
+    peak = first_maximum_kpa(tuple(coeffs))
+    hi = hi if peak is None or peak < lo else min(hi, peak)
     law = PressureLaw(tuple(float(c) for c in coeffs), lo, hi, zero_offset)
     rms = math.sqrt(ss_res / p.size)
     return LawFit(law, r_squared, residuals, rms)

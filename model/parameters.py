@@ -20,6 +20,23 @@ from dataclasses import dataclass, field
 import numpy as np
 
 
+def first_maximum_kpa(coefficients_mm: tuple[float, ...]) -> float | None:
+    """First P > 0 (kPa) where ``dL'(P) = 0`` changes sign from + to -, or None."""
+    derivative = np.polynomial.polynomial.polyder(coefficients_mm)
+    if len(derivative) < 2:
+        return None
+    second = np.polynomial.polynomial.polyder(derivative)
+    roots = np.atleast_1d(np.polynomial.polynomial.polyroots(derivative))
+    maxima = sorted(
+        r.real
+        for r in roots
+        if abs(r.imag) < 1e-12
+        and r.real > 0
+        and np.polynomial.polynomial.polyval(r.real, second) < 0
+    )
+    return float(maxima[0]) if maxima else None
+
+
 def _require_finite_positive(name: str, value: float) -> None:
     if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
         raise ValueError(f"{name} = {value!r} is not allowed: must be a finite number > 0")
@@ -72,10 +89,8 @@ class PressureLaw:
 
     def _default_max(self) -> float:
         """End of the valid range: the law's first maximum on P > 0, else 100 kPa."""
-        derivative = np.polynomial.polynomial.polyder(self.coefficients_mm)
-        roots = np.polynomial.polynomial.polyroots(derivative) if len(derivative) > 1 else []
-        positive = sorted(r.real for r in np.atleast_1d(roots) if abs(r.imag) < 1e-12 and r.real > 0)
-        return float(positive[0]) if positive else 100.0
+        peak = first_maximum_kpa(self.coefficients_mm)
+        return 100.0 if peak is None else peak
 
 
 @dataclass(frozen=True)

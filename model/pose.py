@@ -24,10 +24,10 @@ from numpy.typing import ArrayLike, NDArray
 from model import _checks
 
 
-def _pose(
+def pose_unchecked(
     theta: NDArray[np.float64], alpha: NDArray[np.float64], length: NDArray[np.float64]
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Unchecked pose; shared by :func:`platform_pose` and the chains."""
+    """:func:`platform_pose` without input checks; shared with the chains."""
     half_sinc = np.sinc(alpha / (2.0 * np.pi))  # sin(alpha/2) / (alpha/2)
     # (1 - cos a)/a = sin(a/2) * sinc(a/2) and sin(a)/a = sinc(a): no 0/0 at a = 0.
     radial = length * np.sin(0.5 * alpha) * half_sinc
@@ -65,7 +65,7 @@ def platform_pose(
     theta = _checks.as_float_array("theta_rad", theta_rad)
     alpha = _checks.nonnegative("alpha_rad", alpha_rad)
     length = _checks.positive("length_mm", length_mm)
-    return _pose(theta, alpha, length)
+    return pose_unchecked(theta, alpha, length)
 
 
 def attitude_from_position(

@@ -113,7 +113,7 @@ def transfer_matrix_eq17(beta_rad: ArrayLike, x_mm: ArrayLike) -> NDArray[np.flo
 def transfer_product_numeric(betas_rad: ArrayLike, xs_mm: ArrayLike) -> NDArray[np.float64]:
     """Eq. (18): ``A_{m-1} ... A_1 A_0`` by matrix products; layers on the last axis."""
     a = transfer_matrix_eq17(betas_rad, xs_mm)
-    product = np.broadcast_to(np.eye(3), a.shape[:-3] + (3, 3)).copy()
+    product = np.broadcast_to(np.eye(3), (*a.shape[:-3], 3, 3)).copy()
     for k in range(a.shape[-3]):
         product = a[..., k, :, :] @ product
     return product
@@ -134,6 +134,24 @@ def transfer_product_eq19(betas_rad: ArrayLike, xs_mm: ArrayLike) -> NDArray[np.
     out[..., 2, 1] = -np.sum(xs * np.sin(betas + turned), axis=-1)
     out[..., 2, 2] = 1.0
     return out
+
+
+def fae_transfer_eq18(
+    alpha_rad: ArrayLike, length_mm: ArrayLike, layers: int
+) -> NDArray[np.float64]:
+    """Eq. (18) for a whole FAE of ``layers`` equal FAUs bent by alpha with arc length L.
+
+    Each layer bends by ``2 beta = alpha / layers`` over the arc ``L / layers``; its secant
+    is eq. (6). Returns the product (..., 3, 3) mapping the tip's (F_t0, F_load0, M_0) to the
+    base's (F_tm, F_sm, M_m).
+    """
+    if not (isinstance(layers, int) and layers >= 1):
+        raise ValueError(f"layers = {layers!r} is not allowed: integer >= 1")
+    alpha = _checks.nonnegative("alpha_rad", alpha_rad)
+    length = _checks.positive("length_mm", length_mm)
+    beta = np.broadcast_to((alpha / (2.0 * layers))[..., None], (*alpha.shape, layers))
+    x0 = secant_length_eq6(length / layers, alpha / (2.0 * layers))[..., None]
+    return transfer_product_eq19(beta, np.broadcast_to(x0, beta.shape))
 
 
 class PressureLoads(NamedTuple):

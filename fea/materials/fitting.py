@@ -18,7 +18,7 @@ Only points with ``0 < strain <= strain_max`` (strain = ``l - 1``, engineering) 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -47,6 +47,10 @@ class YeohFit:
     rmse_mpa: float
     max_abs_residual_mpa: float
     source: str
+    #: Per mode: ``(stretch, data - fit)`` of the points used (MPa).
+    residuals_mpa: dict[str, tuple[NDArray[np.float64], NDArray[np.float64]]] = field(
+        default_factory=dict, repr=False, compare=False
+    )
 
     @property
     def coefficients(self) -> tuple[float, float, float]:
@@ -149,8 +153,9 @@ def fit_yeoh(
     c = np.zeros(3)
     c[:order] = coef
     residual = y - B @ coef
-    r2_mode = {}
+    r2_mode, residual_mode = {}, {}
     for m, (s, p) in selected.items():
+        residual_mode[m] = (s, p - nominal_stress(m, s, *c))
         if len(s) >= 2:
             r2_mode[m] = r_squared(p, nominal_stress(m, s, *c))
     strains = np.concatenate([s - 1.0 for s, _ in selected.values()])
@@ -169,6 +174,7 @@ def fit_yeoh(
         rmse_mpa=float(np.sqrt(np.mean(residual**2))),
         max_abs_residual_mpa=float(np.max(np.abs(residual))),
         source=data.source,
+        residuals_mpa=residual_mode,
     )
 
 

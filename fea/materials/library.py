@@ -12,6 +12,7 @@ from __future__ import annotations
 import json
 from functools import cache
 from importlib import resources
+from pathlib import Path
 from typing import Any
 
 from fea.materials.spec import LinearElasticMaterial, Material, YeohMaterial
@@ -63,3 +64,11 @@ def get_material(name: str) -> Material:
             name=key,
         )
     return LinearElasticMaterial(entry["youngs_modulus_mpa"], entry["poisson_ratio"], name=key)
+
+
+def source_data_path(name: str) -> Path:
+    """Path of the shipped test-data CSV a library entry was fitted to (Yeoh entries only)."""
+    entry = library_entry(name)
+    if "source_file" not in entry:
+        raise ValueError(f"material = {name!r} is not allowed: it has no shipped test data")
+    return Path(str(resources.files("fea.materials").joinpath("data", entry["source_file"])))

@@ -10,7 +10,7 @@ from simple closed-form shapes. Units: mm.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import manifold3d as mf
 import numpy as np
@@ -31,9 +31,8 @@ class CorePrint:
 
 @dataclass(frozen=True)
 class CoilHelix:
-    """A helical spring coil: wire centre line ``(r cos t, r sin t, z_start + pitch t / 2 pi)``.
-
-    ``t`` runs from 0 to ``2 pi turns`` (phase 0 at +x).
+    """A helical spring coil: centre line ``(r cos(t + phase), r sin(t + phase), z_start +
+    pitch t / 2 pi)``, ``t`` from 0 to ``2 pi turns``.
     """
 
     radius_mm: float
@@ -41,10 +40,11 @@ class CoilHelix:
     z_start_mm: float
     pitch_mm: float
     turns: float
+    phase_rad: float = 0.0
 
     def crossings_z_mm(self, azimuth_rad: float) -> np.ndarray:
         """Heights where the wire centre line crosses the half-plane at ``azimuth_rad``."""
-        t0 = azimuth_rad % (2.0 * np.pi)
+        t0 = (azimuth_rad - self.phase_rad) % (2.0 * np.pi)
         t = t0 + 2.0 * np.pi * np.arange(0, int(np.ceil(self.turns)) + 1)
         t = t[t <= 2.0 * np.pi * self.turns + 1e-12]
         return self.z_start_mm + self.pitch_mm * t / (2.0 * np.pi)
@@ -106,6 +106,37 @@ class CastModel:
         z = self.envelope_polygon_mm[:, 1]
         return float(z.min()), float(z.max())
 
+    def rotated(self, angle_rad: float) -> CastModel:
+        """The same cast turned by ``angle_rad`` about its axis (z)."""
+        deg = float(np.degrees(angle_rad))
+        c, s = np.cos(angle_rad), np.sin(angle_rad)
+
+        def turn(v: tuple[float, float, float]) -> tuple[float, float, float]:
+            return (c * v[0] - s * v[1], s * v[0] + c * v[1], v[2])
+
+        cores = tuple(
+            replace(
+                core,
+                solid=core.solid.rotate((0.0, 0.0, deg)),
+                blank=core.blank.rotate((0.0, 0.0, deg)),
+                prints=tuple(
+                    replace(p, exit_mm=turn(p.exit_mm), direction=turn(p.direction))
+                    for p in core.prints
+                ),
+                parting_azimuth_rad=core.parting_azimuth_rad + angle_rad,
+                slot_azimuths_rad=tuple(a + angle_rad for a in core.slot_azimuths_rad),
+                slot_solids=tuple(x.rotate((0.0, 0.0, deg)) for x in core.slot_solids),
+            )
+            for core in self.cores
+        )
+        return replace(
+            self,
+            envelope=self.envelope.rotate((0.0, 0.0, deg)),
+            cores=cores,
+            coils=tuple(replace(k, phase_rad=k.phase_rad + angle_rad) for k in self.coils),
+            coil_solid=self.coil_solid.rotate((0.0, 0.0, deg)),
+        )
+
     def silicone_solid(self) -> mf.Manifold:
         """Envelope minus every core (inside the cast) minus the coils (boolean)."""
         solid = self.envelope
@@ -125,10 +156,11 @@ def helix_tube(coil: CoilHelix, around: int = 16, steps_per_turn: int = 72) -> m
     n_steps = max(2, int(np.ceil(coil.turns * steps_per_turn)) + 1)
     t = np.linspace(0.0, 2.0 * np.pi * coil.turns, n_steps)
     c = p / (2.0 * np.pi)
-    center = np.column_stack([r * np.cos(t), r * np.sin(t), coil.z_start_mm + c * t])
-    tangent = np.column_stack([-r * np.sin(t), r * np.cos(t), np.full_like(t, c)])
+    phi = t + coil.phase_rad
+    center = np.column_stack([r * np.cos(phi), r * np.sin(phi), coil.z_start_mm + c * t])
+    tangent = np.column_stack([-r * np.sin(phi), r * np.cos(phi), np.full_like(t, c)])
     tangent /= np.linalg.norm(tangent, axis=1)[:, None]
-    normal = np.column_stack([-np.cos(t), -np.sin(t), np.zeros_like(t)])
+    normal = np.column_stack([-np.cos(phi), -np.sin(phi), np.zeros_like(t)])
     binormal = np.cross(tangent, normal)
     a = np.linspace(0.0, 2.0 * np.pi, around, endpoint=False)
     ring = (

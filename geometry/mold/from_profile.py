@@ -7,9 +7,10 @@ parameters' documented meaning (:mod:`geometry.parameters`):
 * the air channel of FAE layer ``j > 1``: a vertical bore of ``channel_diameter_mm`` at
   ``channel_radius_mm`` and angle ``channel_angles_deg[j - 2]``, from the base (z = 0) up into
   the floor of cavity ``j``;
-* the *channel ribs*: where that bore crosses a lower layer's expansion zone, solid silicone
-  of tangential width ``rib_width_mm`` from ``channel_radius_mm - channel_diameter_mm / 2 -
-  min_wall_mm`` outwards replaces the cavity (a radial slab, clipped to the cavity);
+* the *channel ribs*: where that bore crosses a lower layer's expansion zones, solid silicone
+  replaces the cavity: a box of tangential width ``rib_width_mm`` from ``r_i - min_wall_mm``
+  (``r_i`` the side wall's inner radius) outwards over the height of each expansion zone, as
+  in :mod:`geometry.solids` (``_rib``);
 * the coil: a helix from the bottom of ``FAUParameters.coil_z_range_mm`` with
   ``coil_turns`` turns at ``coil_pitch_mm`` (phase 0 at +x).
 
@@ -32,13 +33,74 @@ def _print_diameter_mm(channel_diameter_mm: float, settings: MoldSettings) -> fl
     return channel_diameter_mm + 2.0 * settings.min_wall_mm
 
 
-def _rib_slab(fae: FAEParameters, azimuth_rad: float, z_lo: float, z_hi: float) -> object:
-    """Radial slab of a channel rib at ``azimuth_rad`` between heights ``z_lo``, ``z_hi``."""
+def _rib_slabs(fae: FAEParameters, azimuth_rad: float, layer: int) -> object:
+    """The channel ribs at ``azimuth_rad`` across both expansion zones of FAU ``layer``."""
     fau = fae.fau
-    r_in = fae.channel_radius_mm - fae.channel_diameter_mm / 2 - fau.min_wall_mm
+    r_in = fau.side_wall_inner_radius_mm - fau.min_wall_mm
     half = fae.rib_width_mm / 2
-    slab = box((r_in, -half, z_lo), (fau.outer_radius_mm + 1.0, half, z_hi))
-    return rotate_z(slab, azimuth_rad)
+    zb, tp, he, h = (
+        (layer - 1) * fau.height_mm,
+        fau.plate_thickness_mm,
+        (fau.expansion_zone_height_mm),
+        fau.height_mm,
+    )
+    zones = ((zb + tp, zb + tp + he), (zb + h - tp - he, zb + h - tp))
+    slabs = [box((r_in, -half, lo), (fau.outer_radius_mm + 1.0, half, hi)) for lo, hi in zones]
+    return rotate_z(union_all(slabs), azimuth_rad)
+
+
+def _radius_at(polygon: np.ndarray, z: float) -> float:
+    """Largest radius of a closed (r, z) polygon's boundary at height ``z`` (0 if none)."""
+    r0, z0 = polygon[:, 0], polygon[:, 1]
+    r1, z1 = np.roll(r0, -1), np.roll(z0, -1)
+    crosses = (z0 - z) * (z1 - z) <= 0.0
+    flat = crosses & (z0 == z1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        r = np.where(flat, np.maximum(r0, r1), r0 + (z - z0) * (r1 - r0) / (z1 - z0))
+    return float(r[crosses].max()) if crosses.any() else 0.0
+
+
+def rib_volume_mm3(fae: FAEParameters, layer: int, samples: int = 4000) -> float:
+    """Volume of cavity ``layer`` that one channel rib fills (closed form per height).
+
+    At height z the cavity is a disc of radius rho(z); the rib box ``r_in <= x``,
+    ``|y| <= w / 2`` cuts from it the area ``int_{-y*}^{y*} (sqrt(rho^2 - y^2) - r_in) dy``,
+    ``y* = min(w / 2, sqrt(rho^2 - r_in^2))``, whose antiderivative is elementary; the
+    volume integrates that area over both expansion zones (midpoint rule, ``samples`` each).
+    """
+    fau = fae.fau
+    polygon = profile.cavity_outline(fau, layer, include_inlet=True)
+    r_in, half = fau.side_wall_inner_radius_mm - fau.min_wall_mm, fae.rib_width_mm / 2
+    zb, tp, he, h = (
+        (layer - 1) * fau.height_mm,
+        fau.plate_thickness_mm,
+        (fau.expansion_zone_height_mm),
+        fau.height_mm,
+    )
+    total = 0.0
+    for lo in (zb + tp, zb + h - tp - he):
+        dz = he / samples
+        for z in lo + dz * (np.arange(samples) + 0.5):
+            rho = _radius_at(polygon, float(z))
+            if rho <= r_in:
+                continue
+            y = min(half, np.sqrt(rho**2 - r_in**2))
+            area = y * np.sqrt(rho**2 - y**2) + rho**2 * np.arcsin(y / rho) - 2.0 * r_in * y
+            total += area * dz
+    return float(total)
+
+
+def fae_silicone_volume_mm3(fae: FAEParameters) -> float:
+    """Analytic silicone volume of the FAE as built: the profile's axisymmetric Pappus volume
+    minus the off-axis channel bores (pi d^2 / 4 from the base to each cavity floor) plus the
+    channel ribs (:func:`rib_volume_mm3`)."""
+    fau, n = fae.fau, fae.layers
+    volume = profile.silicone_volume_mm3(fau, n)
+    for j in range(2, n + 1):
+        floor = (j - 1) * fau.height_mm + fau.plate_thickness_mm
+        volume -= np.pi * fae.channel_diameter_mm**2 / 4.0 * floor
+        volume += sum(rib_volume_mm3(fae, k) for k in range(1, j))
+    return float(volume)
 
 
 def fae_cast(fae: FAEParameters, settings: MoldSettings, name: str = "fae") -> CastModel:
@@ -53,13 +115,16 @@ def fae_cast(fae: FAEParameters, settings: MoldSettings, name: str = "fae") -> C
     for layer in range(1, n + 1):
         polygon = profile.cavity_outline(fau, layer, include_inlet=True)
         blank = revolve_polygons([polygon], seg)
-        z_lo, z_hi = (layer - 1) * h, layer * h
+        z_lo = (layer - 1) * h
         # ribs of every channel that feeds a layer above this one
         above = [angles[j - 2] for j in range(layer + 1, n + 1)]
-        slots = [blank ^ _rib_slab(fae, a, z_lo, z_hi) for a in above]
+        slots = [blank ^ _rib_slabs(fae, a, layer) for a in above]
         solid = blank - union_all(slots) if slots else blank
         if layer == 1:
-            azimuth, d_channel = 0.0, fau.inlet_diameter_mm
+            # axial inlet: any meridian plane contains it; take the one perpendicular to the
+            # first rib slot, so the slots pull straight out of the core mold
+            azimuth = above[0] + np.pi / 2 if above else 0.0
+            d_channel = fau.inlet_diameter_mm
             exit_point = (0.0, 0.0, 0.0)
             length = fau.plate_thickness_mm
         else:
@@ -104,7 +169,7 @@ def fae_cast(fae: FAEParameters, settings: MoldSettings, name: str = "fae") -> C
         cores=tuple(cores),
         coils=coils,
         coil_solid=coil_solid,
-        silicone_volume_mm3=profile.silicone_volume_mm3(fau, n),
+        silicone_volume_mm3=fae_silicone_volume_mm3(fae),
     )
 
 

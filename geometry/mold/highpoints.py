@@ -17,7 +17,7 @@ import numpy as np
 
 @dataclass(frozen=True)
 class HighPoint:
-    """A ring (or disc) of ceiling high points at height ``z_mm`` from ``r_lo_mm`` to ``r_hi_mm``."""
+    """A ring (or disc) of ceiling high points at ``z_mm``, radii ``r_lo_mm`` .. ``r_hi_mm``."""
 
     r_lo_mm: float
     r_hi_mm: float

@@ -27,7 +27,7 @@ class MoldSettings:
     sprue_diameter_mm: float = 6.0
     vent_diameter_mm: float = 2.0
     core_print_length_mm: float = 4.0
-    coil_seat_width_mm: float = 2.0
+    coil_seat_width_mm: float = 2.6
     min_wall_mm: float = FDM_MIN_WALL_MM
     mold_material: str = "PLA"
     core_mold_material: str = "PLA"
@@ -44,7 +44,7 @@ class MoldSettings:
         _range("sprue_diameter_mm", self.sprue_diameter_mm, 2.0, 20.0)
         _range("vent_diameter_mm", self.vent_diameter_mm, 0.8, 10.0)
         _range("core_print_length_mm", self.core_print_length_mm, 1.0, 30.0)
-        _range("coil_seat_width_mm", self.coil_seat_width_mm, 0.8, 10.0)
+        _range("coil_seat_width_mm", self.coil_seat_width_mm, 2.0 * self.min_wall_mm + 0.2, 10.0)
         if not isinstance(self.segments, int) or not 24 <= self.segments <= 512:
             raise ValueError(f"segments = {self.segments!r} is not allowed: an integer 24..512")
         for name, table in (
@@ -91,9 +91,7 @@ class MoldSettings:
         return cls(**data).validate()
 
 
-def _range(
-    name: str, value: float, low: float, high: float, *, low_open: bool = False
-) -> None:
+def _range(name: str, value: float, low: float, high: float, *, low_open: bool = False) -> None:
     """Raise ``ValueError`` unless ``low <= value <= high`` (``low < value`` if open)."""
     ok = isinstance(value, int | float) and not isinstance(value, bool)
     ok = ok and (value > low if low_open else value >= low) and value <= high

@@ -24,6 +24,7 @@ class FirmwareConfig:
         self.control_rate_hz = 1000
         self.sample_rate_hz = 200
         self.max_sample_rate_hz = 1000
+        self.max_catchup_ms = 50  # a loop later than this skips sample slots (overrun)
         self.heartbeat_timeout_ms = 500
         self.distance_timeout_ms = 1000  # no valid echo for this long -> sensor failed
         self.sensor_timeout_ms = 250  # IMU / force sensor silent this long -> failed
@@ -52,6 +53,7 @@ class FirmwareConfig:
         need("control_rate_hz", 100, 5000)
         need("max_sample_rate_hz", 1, 1000)
         need("sample_rate_hz", 0, self.max_sample_rate_hz)
+        need("max_catchup_ms", 0, 1000)
         need("heartbeat_timeout_ms", 10, 60000)
         need("distance_timeout_ms", 10, 60000)
         need("sensor_timeout_ms", 10, 60000)

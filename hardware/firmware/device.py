@@ -109,15 +109,18 @@ class Firmware:
                 self._next_control_us = now + self._control_period_us
                 self.control_overruns += 1
         if self.sample_rate_hz and now >= self._next_sample_us:
-            self._send_sample(now)
-            self._sample_index += 1
-            self._next_sample_us = self._sample_time(self._sample_index)
-            if now >= self._next_sample_us:  # more than one period late: skip the slots
-                k = (now - self._sample_t0) * self.sample_rate_hz // 1000000 + 1
+            # A late loop catches up on missed slots (each SAMPLE stamped with its slot time)
+            # unless it is more than max_catchup_ms late: then the slots are skipped.
+            if now - self._next_sample_us > self.cfg.max_catchup_ms * 1000:
+                k = (now - self._sample_t0) * self.sample_rate_hz // 1000000
                 self.sample_overruns += k - self._sample_index
                 self._sample_index = k
                 self._next_sample_us = self._sample_time(k)
                 self._overrun_flag = True
+            while self.sample_rate_hz and now >= self._next_sample_us:
+                self._send_sample(self._next_sample_us)
+                self._sample_index += 1
+                self._next_sample_us = self._sample_time(self._sample_index)
 
     def run_forever(self):
         """Board entry: step, then idle until the next deadline or UART input."""
@@ -126,9 +129,10 @@ class Firmware:
             self.hal.wait_us(self.time_to_next_event_us())
 
     # --- sending --------------------------------------------------------------------------
-    def _send(self, msg_type, values):
+    def _send(self, msg_type, values, t_us=None):
         payload = wire.pack_payload(msg_type, values)
-        frame = pack_frame(wire.PROTOCOL_VERSION, msg_type, self.tx_seq, self.now_us, payload)
+        stamp = self.now_us if t_us is None else t_us
+        frame = pack_frame(wire.PROTOCOL_VERSION, msg_type, self.tx_seq, stamp, payload)
         self.tx_seq = (self.tx_seq + 1) & 0xFFFF
         self.tx_frames += 1
         self.hal.uart_write(frame)
@@ -329,7 +333,7 @@ class Firmware:
             self._sensor_failed[sensor] = True
             self._fault(wire.FAULT_SENSOR_FAILED, sensor, NAN)
 
-    def _send_sample(self, now):
+    def _send_sample(self, slot_us):
         hal = self.hal
         cfg = self.cfg
         distance = hal.read_distance_mm()
@@ -374,4 +378,4 @@ class Firmware:
             self._overrun_flag = False
         values.append(valve_bits)
         values.append(status)
-        self._send(wire.SAMPLE, values)
+        self._send(wire.SAMPLE, values, slot_us)

@@ -63,6 +63,8 @@ FAULT_NAMES = {
     wire.FAULT_SENSOR_FAILED: "SENSOR_FAILED",
 }
 
+MAX_BACKOFF_S = 0.2
+
 SampleCallback = Callable[[float, Header, Sample], None]
 EventCallback = Callable[[EventRow], None]
 
@@ -103,8 +105,11 @@ class Rig:
         port_file: a file holding the port path (``pasoro rig simulate --port-file``); re-read
             on reconnect, since a re-created pseudo-terminal gets a new path.
         on_sample / on_event: callbacks run on the reader thread (keep them short).
+        command_timeout_s / link_timeout_s: wait per try for an ACK, and how long a command
+            keeps retrying through a stalled or reconnecting link before it fails.
         reconnect_attempts / reconnect_backoff_s: bounded retries, back-off doubling from
-            ``reconnect_backoff_s`` up to 2 s.
+            ``reconnect_backoff_s`` up to ``MAX_BACKOFF_S`` (0.2 s: a late reconnect loses
+            the frames the device sends meanwhile, so retry often but not forever).
         restore_setpoint: after a reconnect re-send the last set-point (the device vents
             when the link is lost); False leaves the channels vented.
     """
@@ -118,8 +123,9 @@ class Rig:
         baudrate: int = 1_000_000,
         heartbeat_s: float = 0.1,
         command_timeout_s: float = 0.25,
-        reconnect_attempts: int = 20,
-        reconnect_backoff_s: float = 0.05,
+        link_timeout_s: float = 5.0,
+        reconnect_attempts: int = 30,
+        reconnect_backoff_s: float = 0.02,
         restore_setpoint: bool = True,
         on_sample: SampleCallback | None = None,
         on_event: EventCallback | None = None,
@@ -140,6 +146,7 @@ class Rig:
         self.baudrate = baudrate
         self.heartbeat_s = heartbeat_s
         self.command_timeout_s = command_timeout_s
+        self.link_timeout_s = link_timeout_s
         self.reconnect_attempts = reconnect_attempts
         self.reconnect_backoff_s = reconnect_backoff_s
         self.restore_setpoint = restore_setpoint
@@ -160,6 +167,7 @@ class Rig:
 
         self._port = None
         self._tx_lock = threading.Lock()
+        self._setpoint_lock = threading.Lock()
         self._tx_seq = 0
         self._pending: dict[int, _Pending] = {}
         self._info_event = threading.Event()
@@ -203,8 +211,9 @@ class Rig:
     def set_pressure(self, targets_kpa, timeout_s: float | None = None) -> Ack:
         """Command channel targets (kPa); refused with ``ValueError`` above ``max_kpa``."""
         targets = check_setpoints(targets_kpa, self.max_kpa)
-        ack = self.command(SetPressure(targets), timeout_s)
-        self.last_targets_kpa = targets
+        with self._setpoint_lock:  # ordered with a concurrent restore (see _restore)
+            ack = self.command(SetPressure(targets), timeout_s)
+            self.last_targets_kpa = targets
         return ack
 
     def vent(self, channel_mask: int = 0x07, timeout_s: float | None = None) -> Ack:
@@ -213,7 +222,8 @@ class Rig:
             raise ValueError(f"channel_mask = {channel_mask} is not allowed: 1 to 7")
         ack = self.command(Vent(channel_mask), timeout_s)
         if channel_mask == 0x07:
-            self.last_targets_kpa = (0.0, 0.0, 0.0)
+            with self._setpoint_lock:
+                self.last_targets_kpa = (0.0, 0.0, 0.0)
         self._emit("vent", {"channel_mask": channel_mask})
         return ack
 
@@ -233,13 +243,23 @@ class Rig:
         else:
             self._heartbeat_paused.clear()
 
-    def command(self, msg: Message, timeout_s: float | None = None, retries: int = 2) -> Ack:
-        """Send ``msg``; wait for its ACK (retrying with a new seq); NAK -> CommandRefusedError."""
+    def command(self, msg: Message, timeout_s: float | None = None,
+                link_timeout_s: float | None = None) -> Ack:
+        """Send ``msg`` and wait for its ACK; NAK -> :class:`CommandRefusedError`.
+
+        Without an answer within ``timeout_s`` the command is repeated with a new seq (every
+        command is idempotent) until ``link_timeout_s`` has passed, so a stalled link of up
+        to that long (or a reconnect) does not fail the run; then :class:`LinkLostError`.
+        """
         timeout = self.command_timeout_s if timeout_s is None else timeout_s
-        for _ in range(retries + 1):
-            self._wait_link(timeout_s=max(2.0, timeout))
+        give_up = time.monotonic() + (self.link_timeout_s if link_timeout_s is None
+                                      else link_timeout_s)
+        tries = 0
+        while True:
+            self._wait_link(timeout_s=max(0.0, give_up - time.monotonic()))
             pending = _Pending()
             seq = self._send(msg, pending)
+            tries += 1
             if pending.event.wait(timeout):
                 reply = pending.reply
                 if isinstance(reply, Nak):
@@ -252,9 +272,11 @@ class Rig:
                 return reply
             with self._tx_lock:
                 self._pending.pop(seq, None)
-        raise LinkLostError(
-            f"no ACK for {type(msg).__name__} within {timeout} s after {retries + 1} tries"
-        )
+            if time.monotonic() >= give_up:
+                raise LinkLostError(
+                    f"no ACK for {type(msg).__name__} after {tries} tries "
+                    f"({timeout} s each)"
+                )
 
     def close(self) -> None:
         """Vent (best effort, also on a broken link), stop the threads, close the port."""
@@ -476,6 +498,10 @@ class Rig:
             self._emit("fault", {"code": msg.code, "name": FAULT_NAMES.get(msg.code, msg.code),
                                  "channel": msg.channel, "value": value, "t_us": header.t_us},
                        host_time=host_time)
+            if msg.code == wire.FAULT_HEARTBEAT_LOST or (
+                msg.code == wire.FAULT_CLEARED and value == wire.FAULT_HEARTBEAT_LOST
+            ):
+                self._after_device_vented()
 
     def _emit(self, kind: str, detail: dict, seq_from: int | None = None,
               seq_to: int | None = None, host_time: float | None = None) -> None:
@@ -493,7 +519,7 @@ class Rig:
         for attempt in range(1, self.reconnect_attempts + 1):
             if self._stop.wait(delay):
                 return
-            delay = min(2.0, delay * 2)
+            delay = min(MAX_BACKOFF_S, delay * 2)
             try:
                 self._open_port_for_reconnect()
                 self._reconnect_handshake()
@@ -502,11 +528,9 @@ class Rig:
                 why = str(exc)
                 continue
             self.reconnects += 1
-            self.link_generation += 1
             self._link_up.set()
             self._emit("reconnect", {"attempt": attempt})
-            if self.restore_setpoint and any(self.last_targets_kpa):
-                threading.Thread(target=self._restore, daemon=True).start()
+            self._after_device_vented()
             return
         self._link_failed = (
             f"link lost ({why}); {self.reconnect_attempts} reconnect attempts failed"
@@ -545,7 +569,17 @@ class Rig:
         if self._info_msg.protocol_version != wire.PROTOCOL_VERSION:
             raise ProtocolVersionError("device protocol version changed across a reconnect")
 
+    def _after_device_vented(self) -> None:
+        """The device vented on its own (lost link/heartbeats): tell callers, maybe restore.
+
+        ``link_generation`` changes so the protocol engine repeats the point's dwell.
+        """
+        self.link_generation += 1
+        if self.restore_setpoint and any(self.last_targets_kpa):
+            threading.Thread(target=self._restore, daemon=True).start()
+
     def _restore(self) -> None:
-        with contextlib.suppress(Exception):
-            self.command(SetPressure(self.last_targets_kpa))
-            self._emit("note", {"restored_setpoint_kpa": list(self.last_targets_kpa)})
+        with self._setpoint_lock, contextlib.suppress(Exception):
+            if any(self.last_targets_kpa):
+                self.command(SetPressure(self.last_targets_kpa))
+                self._emit("note", {"restored_setpoint_kpa": list(self.last_targets_kpa)})

@@ -89,6 +89,24 @@ def test_mode_selection_and_strain_max(capsys) -> None:
     # Treloar's uniaxial stretches <= 2.0: 1.02, 1.125, 1.24, 1.39, 1.585, 1.90 -> 6 points.
     assert out["points"] == 6
     assert out["strain_range"] == pytest.approx([0.02, 0.90])
+    assert "residuals_mpa" not in out
+    code, out = _json(
+        capsys,
+        [
+            "fea",
+            "fit-material",
+            TRELOAR,
+            "--strain-max",
+            "1.0",
+            "--mode",
+            "uniaxial",
+            "--residuals",
+            "--json",
+        ],
+    )
+    res = out["residuals_mpa"]["uniaxial"]
+    assert res["stretch"] == pytest.approx([1.02, 1.125, 1.24, 1.39, 1.585, 1.90])
+    assert np.sqrt(np.mean(np.square(res["residual_mpa"]))) == pytest.approx(out["rmse_mpa"])
 
 
 @pytest.mark.parametrize(
@@ -142,3 +160,16 @@ def test_subprocess_prints_exactly_one_json_object() -> None:
     assert out["points"] == 87
     assert out["stability"]["stable"] is True
     assert out["c10_mpa"] > 0
+
+
+def test_library_name_refits_shipped_data(capsys) -> None:
+    from fea.materials.library import library_entry
+
+    code, out = _json(
+        capsys, ["fea", "fit-material", "Dragon Skin 30", "--strain-max", "2", "--json"]
+    )
+    assert code == 0
+    assert out["file"].endswith("dragon_skin_30.csv")
+    assert out["c10_mpa"] == pytest.approx(library_entry("dragon-skin-30")["c10_mpa"], rel=1e-12)
+    assert run(["fea", "fit-material", "steel", "--strain-max", "2"]) == 2
+    assert "FILE = 'steel' is not allowed: no such file" in capsys.readouterr().err

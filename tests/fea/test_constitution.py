@@ -4,6 +4,8 @@ import numpy as np
 import pytest
 
 from fea.constitution import (
+    Tangent,
+    invariants,
     material_fields,
     pressure_coupling,
     volumetric_penalty,
@@ -43,21 +45,30 @@ def test_yeoh_stress_is_energy_derivative():
 
 def test_yeoh_tangent_is_stress_derivative():
     F = _random_F(20)
-    _, _, A = yeoh_isochoric(F, *C)
+    A = yeoh_isochoric(F, *C)[2].full()
     A_fd = _fd_gradient(lambda G: yeoh_isochoric(G, *C, tangent=False)[1], F)
     assert np.abs(A - A_fd).max() < 1e-7 * np.abs(A).max()
     # hyperelastic tangent is major-symmetric
     assert np.allclose(A, np.einsum("niJkL->nkLiJ", A), atol=1e-13)
 
 
+def _full(F: np.ndarray, hh: np.ndarray, hxh: np.ndarray) -> np.ndarray:
+    """4th-order tensor hh H⊗H + hxh H⊙H."""
+    _, H, _ = invariants(F)
+    z = np.zeros(F.shape[0])
+    return Tangent(F, H, np.zeros_like(F), z, z, hh, z, hxh).full()
+
+
 def test_volumetric_penalty_and_pressure_coupling_derivatives():
     F = _random_F(10)
     K = 3.7
-    U, P, A = volumetric_penalty(F, K)
+    U, P, terms = volumetric_penalty(F, K)
+    A = _full(F, *terms)
     assert np.allclose(P, _fd_gradient(lambda G: volumetric_penalty(G, K)[0], F), rtol=1e-6)
     assert np.allclose(A, _fd_gradient(lambda G: volumetric_penalty(G, K)[1], F), atol=1e-6)
     p = RNG.standard_normal(10)
-    J, Pp, Ap, dPdp = pressure_coupling(F, p)
+    J, Pp, terms, dPdp = pressure_coupling(F, p)
+    Ap = _full(F, *terms)
     energy = lambda G: -p * (np.linalg.det(G) - 1.0)  # noqa: E731
     assert np.allclose(Pp, _fd_gradient(energy, F), atol=1e-8)
     assert np.allclose(Ap, _fd_gradient(lambda G: pressure_coupling(G, p)[1], F), atol=1e-7)
@@ -68,8 +79,9 @@ def test_undeformed_state_is_stress_free_with_isotropic_small_strain_moduli():
     """At F = I: P = 0 and A = mu (I⊠I + I⊗~I) + (K - 2/3 mu) I⊗I, i.e. Lame with mu = 2 C10."""
     F = np.eye(3)[None]
     c10, K = 0.05, 2.0
-    _, P, A = yeoh_isochoric(F, c10, 0.3, 0.1)
-    _, Pv, Av = volumetric_penalty(F, K)
+    _, P, T = yeoh_isochoric(F, c10, 0.3, 0.1)
+    _, Pv, terms = volumetric_penalty(F, K)
+    A, Av = T.full(), _full(F, *terms)
     assert np.abs(P).max() < 1e-15 and np.abs(Pv).max() < 1e-15
     mu = 2 * c10
     eye = np.eye(3)

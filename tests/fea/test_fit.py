@@ -11,6 +11,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from fea.materials.fitting import fit_yeoh, plot_fit, r_squared
 from fea.materials.homogeneous import nominal_stress
@@ -70,6 +72,10 @@ def test_r_squared_definition() -> None:
     ss_tot = sum((y - mean) ** 2 for y in noisy)
     assert fit.r2 == pytest.approx(1.0 - ss_res / ss_tot, rel=1e-12)
     assert fit.rmse_mpa == pytest.approx(np.sqrt(ss_res / len(noisy)), rel=1e-12)
+    stretch_used, residual = fit.residuals_mpa["uniaxial"]
+    np.testing.assert_allclose(stretch_used, lam)
+    np.testing.assert_allclose(residual, noisy - predicted, atol=1e-15)
+    assert fit.max_abs_residual_mpa == pytest.approx(np.max(np.abs(noisy - predicted)))
     assert 0.9 < fit.r2 < 1.0
     assert r_squared(np.array([1.0, 2.0, 3.0]), np.array([2.0, 2.0, 2.0])) == pytest.approx(0.0)
     # Ordinary least squares: no other coefficient vector has a smaller residual.
@@ -193,3 +199,28 @@ def test_png_is_written(tmp_path: Path) -> None:
     head = out.read_bytes()[:8]
     assert head == b"\x89PNG\r\n\x1a\n"
     assert out.stat().st_size > 10_000
+
+
+def test_neo_hooke_order_one_and_material() -> None:
+    """Order 1 recovers a neo-Hookean C10; the fit builds a solver material."""
+    data = _synthetic(("uniaxial", "pure_shear"), (0.05, 0.0, 0.0))
+    fit = fit_yeoh(data, strain_max=2.0, order=1)
+    assert fit.c10_mpa == pytest.approx(0.05, rel=1e-12)
+    assert (fit.c20_mpa, fit.c30_mpa) == (0.0, 0.0)
+    material = fit.material("nh", bulk_modulus_mpa=50.0)
+    assert material.shear_modulus_mpa == pytest.approx(0.1)
+    assert material.bulk_modulus_mpa == 50.0
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    c10=st.floats(1e-3, 1.0),
+    r20=st.floats(-0.05, 0.05),
+    r30=st.floats(-1e-3, 1e-3),
+    mode=st.sampled_from(["uniaxial", "equibiaxial", "pure_shear"]),
+)
+def test_recovery_property(c10: float, r20: float, r30: float, mode: str) -> None:
+    """Any coefficients (stable or not) come back from noise-free data of any single mode."""
+    coeffs = (c10, r20 * c10, r30 * c10)
+    fit = fit_yeoh(_synthetic((mode,), coeffs, strain_hi=2.0), strain_max=2.0, order=3)
+    np.testing.assert_allclose(fit.coefficients, coeffs, rtol=1e-8, atol=1e-11 * c10)

@@ -1,0 +1,1 @@
+"""Shipped material test data (CSV), their licence and the fitted library (JSON)."""

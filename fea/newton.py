@@ -1,0 +1,353 @@
+"""Newton-Raphson with a backtracking line search and adaptive load stepping.
+
+Load stepping: the load factor t goes from 0 to 1 (pressures, prescribed displacements and
+rotations, and the volume-control target all ramp with t). The first increment is
+``1/steps``; a failed step is retried from the last converged state with half the increment,
+at most ``MAX_CUTS`` times in a row; after an easy step (<= ``EASY_ITERATIONS`` iterations) the
+increment grows by ``GROWTH`` but never beyond ``1/steps`` (so ``steps`` is also the minimum
+number of reported steps). The predictor extrapolates the last two converged states.
+
+Convergence is relative, never absolute (all must hold):
+
+* force residual on the free displacement dofs: ``||R_u|| <= tol * scale``, with ``scale`` the
+  larger of ``||f_ext||`` (the step's pressure load) and ``||R_c||`` (the reactions at
+  constrained dofs, for displacement-driven steps);
+* mixed u/p: ``||r_p|| <= tol * ||m||`` (volumetric-strain residual, m_i = integral psi_i);
+* volume control: ``|V_target - V| <= tol * V_target``;
+* the prescribed displacements are reached.
+
+Line search: the full Newton step is accepted if the merit (sum of the squared scaled
+residuals) decreases, else the step is halved (at most ``LINE_SEARCH_CUTS`` times) and the
+best trial that decreased the merit is taken. Any iterate with J <= 0 at a quadrature point
+is rejected (the step is halved); a step that cannot avoid it fails with that reason.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from fea.constraints import reactions
+from fea.linear_solver import DirectSolver, LinearSolverError, choose_solver, is_symmetric
+from fea.problem import Problem, Solution, StepResult
+from fea.system import Evaluation, System
+
+MAX_CUTS = 8
+EASY_ITERATIONS = 4
+GROWTH = 1.5
+LINE_SEARCH_CUTS = 6
+DIVERGENCE = 1e10
+
+
+@dataclass
+class Timings:
+    assembly_s: float = 0.0
+    residual_s: float = 0.0
+    linear_solve_s: float = 0.0
+    setup_s: float = 0.0
+    per_iteration: list[dict[str, float]] = field(default_factory=list)
+
+    def as_dict(self) -> dict[str, float]:
+        return {
+            "setup_s": self.setup_s,
+            "assembly_s": self.assembly_s,
+            "residual_s": self.residual_s,
+            "linear_solve_s": self.linear_solve_s,
+        }
+
+
+@dataclass
+class StepOutcome:
+    converged: bool
+    x: np.ndarray
+    evaluation: Evaluation | None
+    iterations: int
+    norms: list[float]
+    reason: str = ""
+
+
+class NewtonSolver:
+    """Drives the load stepping of one Problem on its System."""
+
+    def __init__(self, problem: Problem, progress: bool) -> None:
+        t0 = time.perf_counter()
+        self.problem = problem
+        kind = choose_solver(problem.linear_solver)
+        self.system = System(problem)
+        self.kind = kind
+        self.solver: DirectSolver | None = None
+        self.progress = progress
+        self.timings = Timings()
+        self.timings.setup_s = time.perf_counter() - t0
+        s = self.system
+        self.ff = None
+        self.fc = s.pattern.block(s.free_map, s.con_map)
+        self.con = s.dirichlet.dofs
+
+    # -- linear algebra --------------------------------------------------------------------
+    def _solver_for(self, data: np.ndarray) -> DirectSolver:
+        """Create the solver on the first tangent: symmetric mode if the tangent is."""
+        if self.solver is None:
+            s = self.system
+            symmetric = True
+            if self.problem.loads or s.vc is not None:
+                full = s.pattern.block(s.free_map, s.free_map).matrix(data)
+                symmetric = is_symmetric(full)
+            self.ff = s.pattern.block(s.free_map, s.free_map, upper=symmetric and
+                                      self.kind == "pardiso")
+            self.solver = DirectSolver(self.kind, symmetric)
+        return self.solver
+
+    def _linear_solve(self, data: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+        t0 = time.perf_counter()
+        solver = self._solver_for(data)
+        solver.factorize(self.ff.matrix(data))
+        dx = solver.solve(rhs)
+        self.timings.linear_solve_s += time.perf_counter() - t0
+        return dx
+
+    # -- scaled residual -------------------------------------------------------------------
+    def _norms(self, ev: Evaluation, x: np.ndarray, t: float) -> tuple[float, list[float]]:
+        """(merit, [force, volumetric, volume] relative residuals)."""
+        s = self.system
+        r = ev.residual
+        free_u = s.free[: s.n_u]
+        r_u = r[: s.n_u][free_u]
+        reaction = np.linalg.norm(r[self.con]) if self.con.size else 0.0
+        scale = max(ev.external_norm, reaction)
+        parts = [np.linalg.norm(r_u) / scale if scale > 0 else np.linalg.norm(r_u)]
+        if s.mixed:
+            parts.append(np.linalg.norm(r[s.n_u : s.n_u + s.n_p]) / np.linalg.norm(s.p_volume))
+        if s.vc is not None:
+            parts.append(abs(r[-1]) / s.ramp.target(t))
+        return float(sum(v * v for v in parts)), [float(v) for v in parts]
+
+    def _evaluate(self, x: np.ndarray, t: float, tangent: bool) -> Evaluation:
+        t0 = time.perf_counter()
+        ev = self.system.evaluate(x, t, tangent)
+        dt = time.perf_counter() - t0
+        if tangent:
+            self.timings.assembly_s += dt
+        else:
+            self.timings.residual_s += dt
+        return ev
+
+    # -- one load step ---------------------------------------------------------------------
+    def step(self, x_start: np.ndarray, t: float) -> StepOutcome:
+        """Newton iterations at load factor t from the predictor x_start."""
+        p = self.problem
+        s = self.system
+        x = x_start.copy()
+        target_c = s.dirichlet.values(t)
+        ev = self._evaluate(x, t, True)
+        if not ev.min_J > 0:
+            return StepOutcome(False, x, None, 0, [], self._inverted(ev))
+        norms: list[float] = []
+        merit, parts = self._norms(ev, x, t)
+        reference = None  # merit after the first iteration, for divergence detection
+        for it in range(1, p.max_newton_iterations + 1):
+            dc = target_c - x[self.con]
+            rhs = -ev.residual[s.free_dofs]
+            if self.con.size and np.any(dc):
+                rhs -= self.fc.matrix(ev.data) @ dc
+            try:
+                dxf = self._linear_solve(ev.data, rhs)
+            except LinearSolverError as err:
+                return StepOutcome(False, x, ev, it, norms, f"linear solver failure: {err}")
+            dx = np.zeros(s.n)
+            dx[s.free_dofs] = dxf
+            dx[self.con] = dc
+            trial, trial_ev, reason = self._line_search(x, dx, t, merit)
+            if trial is None:
+                return StepOutcome(False, x, ev, it, norms, reason)
+            x, ev = trial, trial_ev
+            merit, parts = self._norms(ev, x, t)
+            norms.append(float(np.sqrt(merit)))
+            done = all(v <= p.tolerance for v in parts)
+            done = done and not np.any(target_c - x[self.con])
+            if done:
+                return StepOutcome(True, x, ev, it, norms)
+            reference = merit if reference is None else reference
+            if not np.isfinite(merit) or merit > DIVERGENCE * max(reference, 1e-300):
+                return StepOutcome(False, x, ev, it, norms, "diverged (residual grew)")
+            if ev.data is None:
+                ev = self._evaluate(x, t, True)
+        return StepOutcome(
+            False, x, ev, p.max_newton_iterations, norms,
+            f"no convergence in {p.max_newton_iterations} Newton iterations "
+            f"(relative residuals {', '.join(f'{v:.2e}' for v in parts)})",
+        )
+
+    def _line_search(
+        self, x: np.ndarray, dx: np.ndarray, t: float, merit: float
+    ) -> tuple[np.ndarray | None, Evaluation | None, str]:
+        """Backtracking on the merit; returns (x, evaluation, failure reason)."""
+        alpha = 1.0
+        best: tuple[float, np.ndarray, Evaluation] | None = None
+        inverted = None
+        for k in range(LINE_SEARCH_CUTS + 1):
+            trial = x + alpha * dx
+            ev = self._evaluate(trial, t, tangent=(k == 0))
+            if ev.min_J > 0 and np.isfinite(ev.residual).all():
+                m, _ = self._norms(ev, trial, t)
+                if k == 0 and (m < merit or merit == 0.0):
+                    return trial, ev, ""
+                if best is None or m < best[0]:
+                    best = (m, trial, ev)
+                if m < merit:
+                    break
+            elif ev.min_J <= 0:
+                inverted = ev
+            alpha *= 0.5
+        if best is not None and (best[0] < merit or inverted is None):
+            m, trial, ev = best
+            if ev.data is None:
+                ev = self._evaluate(trial, t, True)
+            return trial, ev, ""
+        if inverted is not None:
+            return None, None, self._inverted(inverted)
+        return None, None, "NaN in the residual"
+
+    def _inverted(self, ev: Evaluation) -> str:
+        return (
+            f"inverted element: J = {ev.min_J:.3g} <= 0 in element {ev.worst_element} "
+            "(load step too large or mesh too distorted)"
+        )
+
+    # -- load stepping ---------------------------------------------------------------------
+    def run(self, on_step: Callable[[StepResult], None] | None) -> Solution:
+        p = self.problem
+        s = self.system
+        t_wall = time.perf_counter()
+        x = np.zeros(s.n)
+        x_prev = None
+        t, t_prev = 0.0, 0.0
+        dt_max = 1.0 / p.steps
+        dt = dt_max
+        cuts = 0
+        steps: list[StepResult] = []
+        message = "converged"
+        total_iterations = 0
+        bar = _Progress(self.progress, s.n)
+        try:
+            while t < 1.0 - 1e-12:
+                t_new = min(1.0, t + dt)
+                if 1.0 - t_new < 1e-9:
+                    t_new = 1.0
+                x_pred = x.copy()
+                if x_prev is not None and t > t_prev:
+                    x_pred += (t_new - t) / (t - t_prev) * (x - x_prev)
+                out = self.step(x_pred, t_new)
+                if not out.converged and x_prev is not None:
+                    # the extrapolated predictor can be worse than the last state: retry it
+                    total_iterations += out.iterations
+                    out = self.step(x, t_new)
+                total_iterations += out.iterations
+                if out.converged:
+                    x_prev, t_prev = x, t
+                    x, t = out.x, t_new
+                    cuts = 0
+                    result = self._step_result(out, t)
+                    steps.append(result)
+                    bar.update(t, len(steps), out.iterations)
+                    if on_step is not None:
+                        on_step(result)
+                    if out.iterations <= EASY_ITERATIONS:
+                        dt = min(dt_max, dt * GROWTH)
+                else:
+                    cuts += 1
+                    if cuts > MAX_CUTS:
+                        message = (
+                            f"max step cuts ({MAX_CUTS}) reached at load factor {t:.6g} "
+                            f"(trying {t_new:.6g}): {out.reason}"
+                        )
+                        break
+                    dt *= 0.5
+        finally:
+            bar.close()
+            if self.solver is not None:
+                self.solver.release()
+        converged = bool(steps) and t >= 1.0 - 1e-12 and message == "converged"
+        if not steps and message == "converged":
+            message = "no step converged"
+        return Solution(
+            problem=p,
+            basis_u=s.basis_u,
+            basis_p=s.basis_p,
+            steps=steps,
+            converged=converged,
+            message=message,
+            linear_solver=self.solver.description if self.solver else self.kind,
+            dofs=s.n,
+            wall_s=time.perf_counter() - t_wall + self.timings.setup_s,
+            timings=self.timings.as_dict(),
+            newton_iterations_total=total_iterations,
+        )
+
+    def _step_result(self, out: StepOutcome, t: float) -> StepResult:
+        s = self.system
+        x = out.x
+        u = x[: s.n_u].copy()
+        ev = out.evaluation
+        return StepResult(
+            load_factor=t,
+            pressures_mpa=s.pressures(t, x),
+            newton_iterations=out.iterations,
+            residual_norms=out.norms,
+            cavity_volumes_mm3=dict(ev.volumes),
+            reactions=reactions(
+                s.region, s.basis_u, self.problem.constraints, ev.residual[: s.n_u], u
+            ),
+            u=u,
+            p=x[s.n_u : s.n_u + s.n_p].copy() if s.mixed else None,
+        )
+
+
+class _Progress:
+    """Rich progress bar on stderr over the load factor (silent if disabled)."""
+
+    def __init__(self, enabled: bool, dofs: int) -> None:
+        self._bar = None
+        if not enabled:
+            return
+        from rich.console import Console
+        from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
+        self._bar = Progress(
+            TextColumn("[bold]solve[/] {task.fields[dofs]} DOFs"),
+            BarColumn(),
+            TextColumn("t = {task.completed:.3f}"),
+            TextColumn("step {task.fields[step]} ({task.fields[it]} it)"),
+            TextColumn("{task.fields[rate]}"),
+            TimeElapsedColumn(),
+            console=Console(file=sys.stderr),
+            transient=False,
+        )
+        self._bar.start()
+        self._t0 = time.perf_counter()
+        self._task = self._bar.add_task("solve", total=1.0, dofs=dofs, step=0, it=0, rate="")
+
+    def update(self, t: float, step: int, iterations: int) -> None:
+        if self._bar is None:
+            return
+        rate = step / max(time.perf_counter() - self._t0, 1e-9)
+        self._bar.update(self._task, completed=t, step=step, it=iterations,
+                         rate=f"{rate:.2f} steps/s")
+
+    def close(self) -> None:
+        if self._bar is not None:
+            self._bar.stop()
+
+
+def solve_problem(
+    problem: Problem,
+    *,
+    progress: bool = True,
+    on_step: Callable[[StepResult], None] | None = None,
+) -> Solution:
+    """See ``fea.problem.solve``."""
+    return NewtonSolver(problem, progress).run(on_step)

@@ -1,0 +1,296 @@
+"""The discrete nonlinear system of a Problem: unknowns, residual and tangent assembly.
+
+Unknowns ``x = [u (P2 vector), p (P1, mixed only), P (volume control only)]``. The residual
+and the tangent come from one kinematic evaluation per call; the sparse pattern is built
+once (``fea.linear_solver.SparsePattern``) and only values are recomputed.
+
+Formulations (``fea.constitution``): displacement-only ``W_iso + K/2 (J-1)^2``; mixed u/p
+Taylor-Hood P2/P1 with ``W_iso - p (J-1) - p^2/(2K)`` (exactly incompressible if 1/K = 0).
+Quadrature: tetrahedra ``intorder`` 2 (4 points; DESIGN.md: the 3- and 4-order rules have
+negative weights), triangles 4 (6 points).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import skfem
+
+from fea.constitution import (
+    invariants,
+    material_fields,
+    pressure_coupling,
+    volumetric_penalty,
+    yeoh_isochoric,
+)
+from fea.constraints import DirichletSet, dirichlet_set
+from fea.forms import (
+    PointData,
+    deformation_gradient,
+    element_stiffness,
+    integrate,
+    point_data,
+    virtual_contract,
+)
+from fea.linear_solver import SparsePattern
+from fea.pressure import facet_basis, surface_terms
+from fea.problem import Fixed, Pressure, Problem, Rotation
+from fea.volume_control import VolumeRamp, border_entries, border_values
+
+DEFAULT_INTORDER = {2: 4, 3: 2}
+
+
+@dataclass
+class Evaluation:
+    """Residual (and tangent data) at one state."""
+
+    residual: np.ndarray  # (n,)
+    data: np.ndarray | None  # CSR data of the full tangent in the pattern's order
+    min_J: float
+    worst_element: int
+    external_norm: float  # ||f_ext|| (pressure loads) on the u dofs
+    volumes: dict[str, float]
+
+
+def _elements(mesh: skfem.Mesh) -> tuple[skfem.Element, skfem.Element]:
+    if isinstance(mesh, skfem.MeshTet1 | skfem.MeshTet2):
+        return skfem.ElementTetP2(), skfem.ElementTetP1()
+    if isinstance(mesh, skfem.MeshTri1 | skfem.MeshTri2):
+        return skfem.ElementTriP2(), skfem.ElementTriP1()
+    raise ValueError(
+        f"region.mesh = {type(mesh).__name__} is not allowed: MeshTet/MeshTet2 (3d) or "
+        "MeshTri/MeshTri2 (plane_strain, axisymmetric)"
+    )
+
+
+def validate(problem: Problem) -> None:
+    """Cheap checks of a problem definition (ValueError naming the field), before assembly."""
+    region = problem.region
+    if region.analysis not in ("3d", "plane_strain", "axisymmetric"):
+        raise ValueError(
+            f"region.analysis = {region.analysis!r} is not allowed: '3d', 'plane_strain' or "
+            "'axisymmetric'"
+        )
+    _elements(region.mesh)
+    dim = region.mesh.dim()
+    if (dim == 3) != (region.analysis == "3d"):
+        raise ValueError(
+            f"region.analysis = {region.analysis!r} is not allowed for a {dim}D mesh"
+        )
+    if not isinstance(problem.steps, int) or problem.steps < 1:
+        raise ValueError(f"steps = {problem.steps!r} is not allowed: an integer >= 1")
+    if not isinstance(problem.max_newton_iterations, int) or problem.max_newton_iterations < 1:
+        raise ValueError(
+            f"max_newton_iterations = {problem.max_newton_iterations!r} is not allowed: an "
+            "integer >= 1"
+        )
+    if not (np.isfinite(problem.tolerance) and 0.0 < problem.tolerance < 1.0):
+        raise ValueError(f"tolerance = {problem.tolerance!r} is not allowed: in (0, 1)")
+    if problem.formulation not in ("auto", "mixed", "displacement"):
+        raise ValueError(
+            f"formulation = {problem.formulation!r} is not allowed: 'auto', 'mixed' or "
+            "'displacement'"
+        )
+    if problem.linear_solver not in ("auto", "pardiso", "superlu"):
+        raise ValueError(
+            f"linear_solver = {problem.linear_solver!r} is not allowed: 'auto', 'pardiso' or "
+            "'superlu'"
+        )
+    names = set()
+    for i, load in enumerate(problem.loads):
+        if not isinstance(load, Pressure):
+            raise ValueError(f"loads[{i}] = {load!r} is not allowed: a Pressure")
+        if load.boundary not in region.boundaries:
+            raise ValueError(
+                f"loads[{i}].boundary = {load.boundary!r} is not allowed: not a boundary of the "
+                f"region (available: {sorted(region.boundaries)})"
+            )
+        if not np.isfinite(load.pressure_mpa):
+            raise ValueError(f"loads[{i}].pressure_mpa = {load.pressure_mpa!r} is not allowed")
+        if load.boundary in names:
+            raise ValueError(f"loads[{i}].boundary = {load.boundary!r} is loaded twice")
+        names.add(load.boundary)
+    vc = problem.volume_control
+    if vc is not None:
+        if vc.boundary not in region.boundaries:
+            raise ValueError(
+                f"volume_control.boundary = {vc.boundary!r} is not allowed: not a boundary of "
+                f"the region (available: {sorted(region.boundaries)})"
+            )
+        if vc.boundary in names:
+            raise ValueError(
+                f"volume_control.boundary = {vc.boundary!r} is not allowed: it also carries a "
+                "Pressure load"
+            )
+    for i, c in enumerate(problem.constraints):
+        if not isinstance(c, Fixed | Rotation):
+            raise ValueError(f"constraints[{i}] = {c!r} is not allowed: Fixed or Rotation")
+        if c.boundary not in region.boundaries:
+            raise ValueError(
+                f"constraints[{i}].boundary = {c.boundary!r} is not allowed: not a boundary of "
+                f"the region (available: {sorted(region.boundaries)})"
+            )
+
+
+class System:
+    """Bases, dof maps, material fields and the assembly of residual and tangent."""
+
+    def __init__(self, problem: Problem, intorder: int | None = None) -> None:
+        validate(problem)
+        self.problem = problem
+        region = self.region = problem.region
+        mesh = region.mesh
+        self.analysis = region.analysis
+        self.dim = mesh.dim()
+        self.mf = material_fields(problem.materials, region.subdomains, mesh.nelements)
+        any_incompressible = bool(self.mf.incompressible.any())
+        formulation = problem.formulation
+        if formulation == "auto":
+            formulation = "mixed" if any_incompressible else "displacement"
+        if formulation == "displacement" and any_incompressible:
+            raise ValueError(
+                "formulation = 'displacement' is not allowed: a material is incompressible "
+                "(bulk_modulus_mpa = None) and needs the mixed u/p formulation"
+            )
+        self.mixed = formulation == "mixed"
+        self.formulation = formulation
+        order = intorder if intorder is not None else DEFAULT_INTORDER[self.dim]
+        e2, e1 = _elements(mesh)
+        self.basis_u = skfem.CellBasis(mesh, skfem.ElementVector(e2), intorder=order)
+        self.cell = point_data(self.basis_u, self.analysis)
+        self.n_u = self.basis_u.N
+        self.mp = self.mf.at_points()
+        # pressure dofs (P1) share the quadrature points of the P2 basis
+        self.basis_p = None
+        self.n_p = 0
+        if self.mixed:
+            self.basis_p = skfem.CellBasis(mesh, e1, intorder=order)
+            self.psi = np.stack([b[0].value for b in self.basis_p.basis]).transpose(1, 2, 0)
+            self.p_dofs = self.basis_p.element_dofs.T + self.n_u  # (e, m)
+            self.n_p = self.basis_p.N
+            wpsi = self.psi * self.cell.weight[..., None]
+            # lumped "volume" of each pressure dof: scale of the constraint residual
+            self.p_volume = np.bincount(
+                self.p_dofs.ravel() - self.n_u, wpsi.sum(axis=1).ravel(), minlength=self.n_p
+            )
+        self.dirichlet: DirichletSet = dirichlet_set(region, self.basis_u, problem.constraints)
+        # surfaces: pressure loads and the volume-controlled cavity
+        self.surfaces: dict[str, PointData] = {}
+        for load in problem.loads:
+            self.surfaces[load.boundary] = point_data(
+                facet_basis(region, load.boundary, self.basis_u), self.analysis
+            )
+        self.vc = problem.volume_control
+        self.n_vc = 0
+        if self.vc is not None:
+            pd = point_data(facet_basis(region, self.vc.boundary, self.basis_u), self.analysis)
+            self.surfaces[self.vc.boundary] = pd
+            v0 = surface_terms(pd, np.zeros(self.n_u), self.analysis, False, False).volume
+            self.ramp = VolumeRamp(v0, float(self.vc.target_volume_mm3))
+            self.n_vc = 1
+        self.n = self.n_u + self.n_p + self.n_vc
+        self.pattern = self._build_pattern()
+        free = np.ones(self.n, dtype=bool)
+        free[self.dirichlet.dofs] = False
+        self.free = free
+        self.free_dofs = np.flatnonzero(free)
+        self.free_map = np.full(self.n, -1)
+        self.free_map[free] = np.arange(free.sum())
+        self.con_map = np.full(self.n, -1)
+        self.con_map[self.dirichlet.dofs] = np.arange(self.dirichlet.dofs.size)
+
+    # -- pattern ---------------------------------------------------------------------------
+    def _local_u(self, pd: PointData) -> np.ndarray:
+        return pd.dofs.reshape(pd.dofs.shape[0], -1)
+
+    def _build_pattern(self) -> SparsePattern:
+        rows, cols = [], []
+
+        def block(r: np.ndarray, c: np.ndarray) -> None:
+            rows.append(np.repeat(r[:, :, None], c.shape[1], axis=2).ravel())
+            cols.append(np.repeat(c[:, None, :], r.shape[1], axis=1).ravel())
+
+        lu = self._local_u(self.cell)
+        block(lu, lu)
+        if self.mixed:
+            block(lu, self.p_dofs)
+            block(self.p_dofs, lu)
+            block(self.p_dofs, self.p_dofs)
+        for pd in self.surfaces.values():
+            lf = self._local_u(pd)
+            block(lf, lf)
+        if self.vc is not None:
+            r, c = border_entries(self._local_u(self.surfaces[self.vc.boundary]), self.n - 1)
+            rows.append(r)
+            cols.append(c)
+        return SparsePattern(np.concatenate(rows), np.concatenate(cols), self.n)
+
+    # -- evaluation ------------------------------------------------------------------------
+    def pressures(self, load_factor: float, x: np.ndarray) -> dict[str, float]:
+        """Current cavity pressure (MPa) per loaded boundary (and the volume-control unknown)."""
+        out = {ld.boundary: load_factor * ld.pressure_mpa for ld in self.problem.loads}
+        if self.vc is not None:
+            out[self.vc.boundary] = float(x[-1])
+        return out
+
+    def evaluate(self, x: np.ndarray, load_factor: float, tangent: bool) -> Evaluation:
+        """Residual (and tangent values) at x; ``min_J <= 0`` flags an inverted element."""
+        u = x[: self.n_u]
+        cell, mp = self.cell, self.mp
+        F = deformation_gradient(cell, u)
+        kin = invariants(F)
+        J = kin[0]
+        worst = int(np.argmin(J.min(axis=1)))
+        min_J = float(J[worst].min())
+        if not (min_J > 0.0 and np.isfinite(F).all()):
+            return Evaluation(np.full(self.n, np.nan), None, min_J, worst, np.nan, {})
+        _, P, A = yeoh_isochoric(F, mp.c10, mp.c20, mp.c30, tangent, kinematics=kin)
+        residual = np.zeros(self.n)
+        values = []
+        lu = self._local_u(cell)
+        if self.mixed:
+            p = np.einsum("em,eqm->eq", x[self.p_dofs], self.psi)
+            _, Pp, vol_terms, dPdp = pressure_coupling(F, p, kinematics=kin)
+            P = P + Pp
+            wpsi = self.psi * cell.weight[..., None]
+            r_p = np.einsum("eq,eqm->em", -(J - 1.0) - p * mp.inv_bulk, wpsi)
+            residual += np.bincount(self.p_dofs.ravel(), r_p.ravel(), minlength=self.n)
+        else:
+            bulk = 1.0 / mp.inv_bulk
+            _, Pv, vol_terms = volumetric_penalty(F, bulk, kinematics=kin)
+            P = P + Pv
+        r_u = integrate(cell, virtual_contract(cell, P))
+        residual += np.bincount(lu.ravel(), r_u.ravel(), minlength=self.n)
+        if tangent:
+            values.append(element_stiffness(cell, A.add(*vol_terms)).ravel())
+            if self.mixed:
+                K_up = np.einsum("eqac,eqm->eacm", virtual_contract(cell, dPdp), wpsi)
+                K_up = K_up.reshape(K_up.shape[0], -1, K_up.shape[-1])
+                values.append(K_up.ravel())
+                values.append(K_up.transpose(0, 2, 1).ravel())
+                K_pp = -np.einsum("eqm,eqn,e->emn", wpsi, self.psi, self.mf.inv_bulk)
+                values.append(K_pp.ravel())
+        # surfaces
+        pressures = self.pressures(load_factor, x)
+        f_ext = np.zeros(self.n_u)
+        volumes: dict[str, float] = {}
+        vc_name = self.vc.boundary if self.vc is not None else None
+        vc_terms = None
+        for name, pd in self.surfaces.items():
+            is_vc = name == vc_name
+            st = surface_terms(pd, u, self.analysis, tangent, is_vc and tangent)
+            volumes[name] = st.volume
+            lf = self._local_u(pd).ravel()
+            f_ext -= pressures[name] * np.bincount(lf, st.load.ravel(), minlength=self.n_u)
+            if tangent:
+                values.append(pressures[name] * st.load_tangent.ravel())
+            if is_vc:
+                vc_terms = st
+        residual[: self.n_u] -= f_ext
+        if self.vc is not None:
+            residual[-1] = self.ramp.target(load_factor) - volumes[vc_name]
+            if tangent:
+                values.append(border_values(vc_terms.load, vc_terms.volume_gradient))
+        data = self.pattern.csr_data(np.concatenate(values)) if tangent else None
+        return Evaluation(residual, data, min_J, worst, float(np.linalg.norm(f_ext)), volumes)

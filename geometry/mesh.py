@@ -1,0 +1,224 @@
+"""Tagged quadratic meshes with gmsh: tetra10 (3D) and triangle6 (axisymmetric, x = r, y = z).
+
+* :func:`apply_mesh_size`: global size plus refinement boxes in the thin expansion zones, so
+  that at least ``thin_elements`` quadratic elements span the membrane thickness
+  (element size <= thickness / thin_elements), and curvature-based sizing that resolves
+  the coil wire.
+* :func:`generate`: mesh, elevate to order 2 (mid-edge nodes on the CAD), and report counts
+  and the minimum scaled Jacobian (gmsh ``minSJ``).
+* :func:`build_axisymmetric_model`: the (r, z) profile of a FAU or FAE as a 2D gmsh model
+  with physical curves ``cavity_L{j}``, ``base``, ``top``, ``axis`` and surfaces
+  ``silicone``, ``coil`` (the coil sections as closed rings: an approximation of the helix).
+* :func:`read_skfem`: read a written ``.msh`` back with meshio into scikit-fem (``MeshTet2`` /
+  ``MeshTri2``) with subdomains and boundaries by name. meshio already reorders gmsh's tetra10
+  (its nodes 8 and 9 are swapped relative to scikit-fem/VTK); boundaries are matched by the
+  facets' corner vertices, not by midpoints (DESIGN.md pitfall on curved quadratic facets).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from geometry import profile
+from geometry.parameters import FAEParameters
+from geometry.solids import BuiltModel
+
+#: gmsh element type codes
+TET10, TRI6, TET4, TRI3 = 11, 9, 4, 2
+
+
+@dataclass
+class MeshReport:
+    """Counts and quality of the generated volume mesh."""
+
+    path: str
+    nodes: int
+    elements: int
+    element_type: str
+    min_scaled_jacobian: float
+    groups: dict[str, int]
+
+    def as_dict(self) -> dict[str, Any]:
+        return dict(self.__dict__)
+
+
+def _check_size(size_mm: float) -> float:
+    import math
+
+    if isinstance(size_mm, bool) or not isinstance(size_mm, int | float) or not (
+        math.isfinite(size_mm) and 0.05 <= size_mm <= 50
+    ):
+        raise ValueError(f"--size-mm = {size_mm!r} is not allowed: a number in [0.05, 50] mm")
+    return float(size_mm)
+
+
+def apply_mesh_size(
+    built: BuiltModel, size_mm: float, thin_elements: int = 2, dim: int = 3
+) -> float:
+    """Set global and thin-wall mesh sizes; return the size used in the thin walls (mm)."""
+    import gmsh
+
+    size = _check_size(size_mm)
+    thin = min(size, built.thin_wall_mm / thin_elements)
+    fld = gmsh.model.mesh.field
+    boxes = []
+    for xmin, ymin, zmin, xmax, ymax, zmax in built.fold_zones:
+        b = fld.add("Box")
+        if dim == 3:
+            lims = (xmin, xmax, ymin, ymax, zmin, zmax)
+        else:  # (r, z) plane: x = r, y = z
+            lims = (xmin, xmax, zmin, zmax, -1.0, 1.0)
+        for key, v in zip(("XMin", "XMax", "YMin", "YMax", "ZMin", "ZMax"), lims, strict=True):
+            fld.setNumber(b, key, v)
+        fld.setNumber(b, "VIn", thin)
+        fld.setNumber(b, "VOut", size)
+        fld.setNumber(b, "Thickness", size)
+        boxes.append(b)
+    if boxes:
+        m = fld.add("Min")
+        fld.setNumbers(m, "FieldsList", boxes)
+        fld.setAsBackgroundMesh(m)
+    gmsh.option.setNumber("Mesh.MeshSizeMax", size)
+    gmsh.option.setNumber("Mesh.MeshSizeMin", min(thin, built.wire_diameter_mm / 2) / 2)
+    # about 6 elements around the wire's circumference resolve the coil
+    gmsh.option.setNumber("Mesh.MeshSizeFromCurvature", 6)
+    gmsh.option.setNumber("Mesh.MeshSizeExtendFromBoundary", 1)
+    gmsh.option.setNumber("Mesh.MeshSizeFromPoints", 0)
+    return thin
+
+
+def generate(built: BuiltModel, dim: int = 3, path: str | Path | None = None) -> MeshReport:
+    """Mesh (order 2), compute quality, optionally write ``path`` (gmsh 4.1 ``.msh``)."""
+    import gmsh
+
+    gmsh.option.setNumber("Mesh.Algorithm", 6)
+    gmsh.option.setNumber("Mesh.Algorithm3D", 10 if dim == 3 else 1)
+    gmsh.option.setNumber("Mesh.ElementOrder", 1)
+    gmsh.model.mesh.generate(dim)
+    gmsh.model.mesh.setOrder(2)
+    etype = TET10 if dim == 3 else TRI6
+    tags: list[int] = []
+    groups: dict[str, int] = {}
+    for d, ptag in gmsh.model.getPhysicalGroups():
+        name = gmsh.model.getPhysicalName(d, ptag)
+        count = 0
+        for ent in gmsh.model.getEntitiesForPhysicalGroup(d, ptag):
+            types, etags, _ = gmsh.model.mesh.getElements(d, ent)
+            for t, e in zip(types, etags, strict=True):
+                count += len(e)
+                if d == dim and t == etype:
+                    tags += [int(x) for x in e]
+        groups[name] = count
+    if not tags:
+        raise RuntimeError("mesh generation produced no volume elements")
+    q = gmsh.model.mesh.getElementQualities(tags, "minSJ")
+    node_tags, _, _ = gmsh.model.mesh.getNodes()
+    out = ""
+    if path is not None:
+        gmsh.option.setNumber("Mesh.MshFileVersion", 4.1)
+        gmsh.option.setNumber("Mesh.SaveAll", 0)
+        Path(path).parent.mkdir(parents=True, exist_ok=True)
+        gmsh.write(str(path))
+        out = str(path)
+    return MeshReport(
+        path=out,
+        nodes=int(len(node_tags)),
+        elements=len(tags),
+        element_type="tetra10" if dim == 3 else "triangle6",
+        min_scaled_jacobian=float(np.min(q)),
+        groups=groups,
+    )
+
+
+# -- axisymmetric profile model ------------------------------------------------------------
+
+
+def build_axisymmetric_model(fae: FAEParameters) -> BuiltModel:
+    """The (r, z) section of an FAE (``layers == 1``: a FAU) as a tagged 2D gmsh model.
+
+    Off-axis channels of layers > 1 are not axisymmetric and are left out (those cavities are
+    closed in this model); layer 1 keeps its axial inlet.
+    """
+    import gmsh
+
+    geo = gmsh.model.geo
+    fau, n = fae.fau, fae.layers
+    segs = profile.stack_segments(fau, n)
+    poly = profile.silicone_outline(fau, n)
+    key = {tuple(np.round(p, 9)): geo.addPoint(float(p[0]), float(p[1]), 0.0) for p in poly}
+    curves: dict[str, list[int]] = {}
+    loop: list[int] = []
+    for s in segs:
+        pts = [key[tuple(np.round(p, 9))] for p in s.points]
+        for a, b in zip(pts[:-1], pts[1:], strict=True):
+            line = geo.addLine(a, b)
+            loop.append(line)
+            curves.setdefault(s.name, []).append(line)
+    outer = geo.addCurveLoop(loop)
+    rw = fau.wire_diameter_mm / 2
+    holes, disks = [], []
+    for r, z in profile.coil_sections(fau, n):
+        c = geo.addPoint(r, z, 0)
+        p = [geo.addPoint(r + rw * dx, z + rw * dy, 0) for dx, dy in ((1, 0), (0, 1), (-1, 0),
+                                                                         (0, -1))]
+        arcs = [geo.addCircleArc(p[i], c, p[(i + 1) % 4]) for i in range(4)]
+        cl = geo.addCurveLoop(arcs)
+        holes.append(cl)
+        disks.append(geo.addPlaneSurface([cl]))
+    silicone = geo.addPlaneSurface([outer, *holes])
+    geo.synchronize()
+    built = BuiltModel(kind="fae_axisym" if n > 1 else "fau_axisym")
+    built.volumes = {"silicone": [silicone], "coil": disks}
+    built.surfaces = {k: v for k, v in sorted(curves.items()) if k != "outer"}
+    for name, tags in built.volumes.items():
+        gmsh.model.addPhysicalGroup(2, tags, name=name)
+    for name, tags in built.surfaces.items():
+        gmsh.model.addPhysicalGroup(1, tags, name=name)
+    R = fau.outer_radius_mm
+    built.fold_zones = []
+    for k in range(1, n + 1):
+        zb = (k - 1) * fau.height_mm
+        tp, he, h = fau.plate_thickness_mm, fau.expansion_zone_height_mm, fau.height_mm
+        for z0, z1 in ((zb + tp, zb + tp + he), (zb + h - tp - he, zb + h - tp)):
+            built.fold_zones.append((R - fau.fold_depth_mm - 2 * fau.fold_wall_width_mm, 0.0,
+                                     z0, R + 0.5, 0.0, z1))
+    built.wire_diameter_mm = fau.wire_diameter_mm
+    built.thin_wall_mm = fau.expansion_wall_thickness_mm
+    built.z_top_mm = fae.height_mm
+    return built
+
+
+# -- read back into scikit-fem ---------------------------------------------------------------
+
+
+def read_skfem(path: str | Path) -> Any:
+    """Read a gmsh ``.msh`` with meshio into scikit-fem with named subdomains and boundaries.
+
+    Returns ``MeshTet2`` (tetra10 files) or ``MeshTri2`` (triangle6 files); ``subdomains``
+    are element index arrays per physical volume (2D: surface) group, ``boundaries`` facet
+    index arrays per physical surface (2D: curve) group, matched by corner vertices.
+    """
+    import meshio
+    import skfem
+    from skfem.io.meshio import from_meshio
+
+    m = meshio.read(str(path))
+    mesh = from_meshio(m)
+    is3d = isinstance(mesh, skfem.MeshTet2)
+    facet_type = "triangle6" if is3d else "line3"
+    nv = 3 if is3d else 2
+    lookup = {tuple(f): i for i, f in enumerate(np.sort(mesh.facets, axis=0).T)}
+    boundaries: dict[str, np.ndarray] = {}
+    for name, blocks in m.cell_sets_dict.items():
+        if facet_type not in blocks or name.startswith("gmsh:"):
+            continue
+        corners = np.sort(m.cells_dict[facet_type][blocks[facet_type]][:, :nv], axis=1)
+        idx = [lookup.get(tuple(c), -1) for c in corners]
+        if min(idx, default=0) < 0:
+            raise RuntimeError(f"boundary '{name}' has facets that are not mesh facets")
+        boundaries[name] = np.asarray(idx, dtype=np.int64)
+    return mesh.with_boundaries(boundaries)

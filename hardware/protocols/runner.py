@@ -1,0 +1,130 @@
+"""``run_protocol``: plan -> rig -> engine -> run database, with resume and exit status.
+
+Order of work: validate the inputs and build the plan (no I/O), open the database and
+create (or claim, for ``resume``) the run, connect the rig, record, and on every way out
+vent, flush the recorder and close the run with ``success`` / ``abort`` (Ctrl-C, SIGTERM) /
+``fail`` (lost link, refused command, any error).
+"""
+
+from __future__ import annotations
+
+import os
+import socket
+import time
+from pathlib import Path
+
+from hardware.host.acquisition import Acquisition
+from hardware.host.rig import Rig
+from hardware.host.safety import vent_on_signals
+from hardware.processing.calibration import RigCalibration
+from hardware.protocols.engine import RunEngine
+from hardware.protocols.plans import PlanParameters, build_plan
+from hardware.recorder.database import RunDatabase
+from hardware.recorder.writer import SampleWriter
+
+
+def run_protocol(
+    protocol: str | None,
+    port: str | None,
+    db_path: str | os.PathLike,
+    params: PlanParameters | None = None,
+    *,
+    port_file: str | Path | None = None,
+    note: str = "",
+    resume: int | None = None,
+    calibration: RigCalibration | None = None,
+    max_kpa: float | None = None,
+    rate_hz: int = 200,
+    progress: bool = True,
+    synchronous: str = "FULL",
+    rig_options: dict | None = None,
+) -> dict:
+    """Execute (or resume) a protocol run; return a summary dict (see ``pasoro rig run``)."""
+    db = RunDatabase(db_path, synchronous=synchronous)
+    try:
+        if resume is not None:
+            meta = db.run(resume)
+            if protocol is not None and protocol != meta["protocol"]:
+                raise ValueError(
+                    f"PROTOCOL = {protocol!r} is not allowed with --resume {resume}: that run "
+                    f"is {meta['protocol']!r}"
+                )
+            protocol = meta["protocol"]
+            params = PlanParameters.from_dict(meta["parameters"])
+            calibration = RigCalibration.from_dict(meta["calibration"])
+            completed = db.completed_points(resume)
+        else:
+            if protocol is None:
+                raise ValueError("PROTOCOL = None is not allowed: give one or --resume RUN_ID")
+            params = params or PlanParameters()
+            calibration = calibration or RigCalibration()
+            completed = set()
+        plan = build_plan(protocol, params)  # bad input fails here, before any I/O
+        if max_kpa is not None and max_kpa < params.max_kpa:
+            raise ValueError(
+                f"--max-kpa = {max_kpa:g} is not allowed below the plan's maximum "
+                f"{params.max_kpa:g} kPa"
+            )
+        if resume is None:
+            run_id = db.create_run(protocol, params.to_dict(), calibration=calibration.to_dict(),
+                                   note=note)
+        else:
+            run_id = resume
+            db.claim_run(run_id)
+        writer = SampleWriter(db_path, run_id, synchronous=synchronous)
+    except BaseException:
+        db.close()
+        raise
+    acq = Acquisition(writer, calibration)
+    status, detail = "fail", ""
+    rig = Rig(port, port_file=port_file, max_kpa=max_kpa if max_kpa is not None else params.max_kpa,
+              on_sample=acq.on_sample, on_event=acq.on_event, **(rig_options or {}))
+    t0 = time.time()
+    try:
+        if resume is not None:
+            acq.note("resume", {"completed_points": sorted(completed), "pid": os.getpid()}, t0)
+        info = rig.connect()
+        db.update_run_metadata(
+            run_id,
+            firmware_version=info.firmware_version,
+            protocol_version=info.protocol_version,
+            rig_config={"port": port, "port_file": None if port_file is None else str(port_file),
+                        "rate_hz": rate_hz, "heartbeat_s": rig.heartbeat_s,
+                        "host": socket.gethostname(), **info.as_dict()},
+        )
+        with vent_on_signals(rig):
+            rig.set_rate(rate_hz)
+            engine = RunEngine(rig, acq, progress=progress)
+            summaries = engine.execute(plan, completed)
+            status = "success"
+    except KeyboardInterrupt as exc:
+        status, detail = "abort", f"interrupted ({type(exc).__name__})"
+        summaries = []
+    except BaseException as exc:
+        status, detail = "fail", f"{type(exc).__name__}: {exc}"
+        raise
+    finally:
+        rig.close()  # vents (idempotent: also done by vent_on_signals)
+        try:
+            writer.close()
+        finally:
+            db.finish_run(run_id, status, detail)
+            counts = next(r for r in db.list_runs() if r.id == run_id)
+            db.close()
+    done = sorted(completed | {s["point"] for s in summaries})
+    return {
+        "run_id": run_id,
+        "protocol": protocol,
+        "exit_status": status,
+        "detail": detail,
+        "points_total": len(plan),
+        "points_done": len(done),
+        "samples": counts.samples,
+        "gaps": counts.gaps,
+        "missing_samples": counts.missing_samples,
+        "faults": counts.faults,
+        "link": rig.stats(),
+        "duration_s": time.time() - t0,
+        "points": summaries,
+        "_exit_code": 0 if status == "success" else (130 if status == "abort" else 1),
+    }

@@ -1,0 +1,457 @@
+"""Serve the simulated device in real time over a pseudo-terminal and/or TCP on 127.0.0.1.
+
+One thread, one ``select`` loop: read host bytes into the simulated UART, step the firmware
+(on the monotonic clock, so 1 kHz sampling is real), pass every device frame through the
+seeded link faults and write it to the connected endpoints. Scheduled faults (stall,
+disconnect, sensor failure, stuck valve) fire at their times since start.
+
+The pseudo-terminal is reached through a stable symlink (its path is what the port file
+holds), because a disconnect closes the pty and a new one gets a new ``/dev/pts/N``. While
+no host has the pty open the device's output is discarded (a UART nobody listens to); a
+host should flush its input after opening (PROTOCOL.md section 1).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import errno
+import fcntl
+import json
+import os
+import select
+import socket
+import tempfile
+import threading
+import tty
+from collections import deque
+from pathlib import Path
+
+from hardware.firmware.config import FirmwareConfig
+from hardware.firmware.device import Firmware
+from hardware.simulator.clock import MonotonicClock
+from hardware.simulator.faults import FaultLog, FaultPlan, LinkFaults, frame_seq
+from hardware.simulator.sim_hal import SimHal
+
+#: Device output held per endpoint before the oldest frames are dropped (logged "overflow").
+MAX_PENDING_BYTES = 1 << 20
+#: After a disconnect starts, the endpoint stays open this long so the host drains it.
+DISCONNECT_DRAIN_S = 0.05
+
+
+class _Endpoint:
+    """One byte pipe to a host with its own queue of whole frames still to write."""
+
+    name = "endpoint"
+
+    def __init__(self, log: FaultLog) -> None:
+        self.log = log
+        self.pending: deque[bytes] = deque()
+        self.pending_bytes = 0
+        self.offset = 0  # bytes of pending[0] already written
+
+    @property
+    def connected(self) -> bool:
+        raise NotImplementedError
+
+    def fileno_read(self) -> int | None:
+        raise NotImplementedError
+
+    def queue(self, frame: bytes, t_s: float) -> None:
+        if not self.connected:
+            return
+        self.pending.append(frame)
+        self.pending_bytes += len(frame)
+        while self.pending_bytes > MAX_PENDING_BYTES and len(self.pending) > 1:
+            index = 1 if self.offset else 0  # a partly written head must go out whole
+            old = self.pending[index]
+            del self.pending[index]
+            self.pending_bytes -= len(old)
+            self.log.log("overflow", t_s, endpoint=self.name, seq=frame_seq(old))
+
+    def clear(self) -> None:
+        self.pending.clear()
+        self.pending_bytes = 0
+        self.offset = 0
+
+    def flush(self) -> None:
+        while self.pending and self.connected:
+            head = self.pending[0]
+            try:
+                n = self._write(head[self.offset :] if self.offset else head)
+            except BlockingIOError:
+                return
+            except OSError:
+                self._lost()
+                return
+            self.offset += n
+            if self.offset < len(head):
+                return
+            self.pending.popleft()
+            self.pending_bytes -= len(head)
+            self.offset = 0
+
+    def _write(self, data: bytes) -> int:
+        raise NotImplementedError
+
+    def _lost(self) -> None:
+        self.clear()
+
+
+class PtyEndpoint(_Endpoint):
+    """A pseudo-terminal in raw mode behind a symlink that survives reopening."""
+
+    name = "pty"
+
+    def __init__(self, log: FaultLog, link_path: Path) -> None:
+        super().__init__(log)
+        self.link_path = link_path
+        self.master: int | None = None
+        self.slave_path: str | None = None
+        self.host_present = False
+
+    def open(self) -> None:
+        master, slave = os.openpty()
+        tty.setraw(slave)
+        self.slave_path = os.ttyname(slave)
+        # Do not keep the slave open: then reading the master fails with EIO while no host
+        # has the port open, which is how the device knows nobody listens.
+        os.close(slave)
+        flags = fcntl.fcntl(master, fcntl.F_GETFL)
+        fcntl.fcntl(master, fcntl.F_SETFL, flags | os.O_NONBLOCK)
+        self.master = master
+        self.host_present = False
+        tmp = self.link_path.with_name(self.link_path.name + ".new")
+        with contextlib.suppress(FileNotFoundError):
+            tmp.unlink()
+        os.symlink(self.slave_path, tmp)
+        os.replace(tmp, self.link_path)
+
+    def close(self) -> None:
+        if self.master is not None:
+            os.close(self.master)
+        self.master = None
+        self.host_present = False
+        self.clear()
+
+    @property
+    def connected(self) -> bool:
+        return self.master is not None and self.host_present
+
+    def fileno_read(self) -> int | None:
+        return self.master if self.connected else None
+
+    def read(self) -> bytes:
+        """Host bytes (maybe empty); also notices a host opening or closing the port."""
+        if self.master is None:
+            return b""
+        try:
+            data = os.read(self.master, 65536)
+        except BlockingIOError:
+            self.host_present = True
+            return b""
+        except OSError as exc:
+            if exc.errno != errno.EIO:
+                raise
+            if self.host_present:
+                self.clear()
+            self.host_present = False
+            return b""
+        self.host_present = True
+        return data
+
+    def _write(self, data: bytes) -> int:
+        return os.write(self.master, data)
+
+
+class TcpEndpoint(_Endpoint):
+    """A listening socket on 127.0.0.1 with at most one client (a second one is refused)."""
+
+    name = "tcp"
+
+    def __init__(self, log: FaultLog, port: int) -> None:
+        super().__init__(log)
+        self.server = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+        self.server.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        self.server.bind(("127.0.0.1", port))
+        self.server.listen(4)
+        self.server.setblocking(False)
+        self.port = self.server.getsockname()[1]
+        self.client: socket.socket | None = None
+        self.accepting = True
+
+    @property
+    def url(self) -> str:
+        return f"socket://127.0.0.1:{self.port}"
+
+    @property
+    def connected(self) -> bool:
+        return self.client is not None
+
+    def fileno_read(self) -> int | None:
+        return self.client.fileno() if self.client is not None else None
+
+    def accept(self) -> None:
+        if not self.accepting:
+            return
+        try:
+            conn, _ = self.server.accept()
+        except BlockingIOError:
+            return
+        if self.client is not None:
+            conn.close()
+            return
+        conn.setblocking(False)
+        conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+        self.client = conn
+
+    def read(self) -> bytes:
+        if self.client is None:
+            return b""
+        try:
+            data = self.client.recv(65536)
+        except BlockingIOError:
+            return b""
+        except OSError:
+            data = b""
+        if not data:
+            self.drop_client()
+        return data
+
+    def drop_client(self) -> None:
+        if self.client is not None:
+            self.client.close()
+        self.client = None
+        self.clear()
+
+    def _write(self, data: bytes) -> int:
+        return self.client.send(data)
+
+    def _lost(self) -> None:
+        self.drop_client()
+
+    def close(self) -> None:
+        self.drop_client()
+        self.server.close()
+
+
+class SimulatorServer:
+    """The firmware on a simulated rig, served until :meth:`stop` (or ``duration_s``)."""
+
+    def __init__(
+        self,
+        response,
+        config: FirmwareConfig | None = None,
+        plan: FaultPlan | None = None,
+        seed: int = 0,
+        port_file: str | Path | None = None,
+        tcp_port: int | None = None,
+        log_stream=None,
+    ) -> None:
+        if port_file is None and tcp_port is None:
+            raise ValueError("--port-file or --tcp is required: nowhere to serve the device")
+        self.log = FaultLog(log_stream)
+        self.plan = plan if plan is not None else FaultPlan()
+        self.clock = MonotonicClock()
+        self.hal = SimHal(self.clock, response, seed=seed)
+        self.firmware = Firmware(self.hal, config)
+        self.link = LinkFaults(self.plan, self.log, seed)
+        self.hal.tx_sink = self._on_device_frame
+        self._stop = threading.Event()
+        self._stalled_until: float | None = None
+        self._down_until: float | None = None
+        self._down_seqs: list[int] = []
+        self._close_at: float | None = None
+        self._schedule = self.plan.timed_events()
+        self.endpoints: list = []
+        self._tmpdir = None
+        self.port_file = Path(port_file) if port_file is not None else None
+        self.pty: PtyEndpoint | None = None
+        self.tcp: TcpEndpoint | None = None
+        if tcp_port is not None:
+            self.tcp = TcpEndpoint(self.log, tcp_port)
+            self.endpoints.append(self.tcp)
+        if self.port_file is not None:
+            self._tmpdir = tempfile.mkdtemp(prefix="pasoro-sim-")
+            self.pty = PtyEndpoint(self.log, Path(self._tmpdir) / "tty")
+            self.pty.open()
+            self.endpoints.append(self.pty)
+            tmp = self.port_file.with_name(self.port_file.name + ".tmp")
+            tmp.write_text(str(self.pty.link_path) + "\n")
+            os.replace(tmp, self.port_file)
+        self.started = threading.Event()
+        self._status(
+            "serving",
+            port=str(self.pty.link_path) if self.pty else None,
+            pts=self.pty.slave_path if self.pty else None,
+            url=self.tcp.url if self.tcp else None,
+        )
+
+    @property
+    def port_path(self) -> str | None:
+        return str(self.pty.link_path) if self.pty else None
+
+    def _status(self, event: str, **fields) -> None:
+        if self.log.stream is not False:
+            print(json.dumps({"event": event, **fields}), file=self.log.stream, flush=True)
+
+    def _now_s(self) -> float:
+        return self.clock.now_us() / 1e6
+
+    # --- device output --------------------------------------------------------------------
+    def _on_device_frame(self, frame: bytes) -> None:
+        t_s = self._now_s()
+        if self._down_until is not None:
+            self._down_seqs.append(frame_seq(frame))
+            return
+        wire_frame = self.link.apply(frame, t_s)
+        if wire_frame is None:
+            return
+        for endpoint in self.endpoints:
+            endpoint.queue(wire_frame, t_s)
+
+    # --- scheduled faults -----------------------------------------------------------------
+    def _fire_due(self, t_s: float) -> None:
+        if self._stalled_until is not None and t_s >= self._stalled_until:
+            held = sum(len(e.pending) for e in self.endpoints)
+            self._status("stall_end", t_s=round(t_s, 6), held_frames=held)
+            self._stalled_until = None
+        if self._close_at is not None and t_s >= self._close_at:
+            self._close_for_disconnect()
+        if self._down_until is not None and t_s >= self._down_until:
+            self._reconnect(t_s)
+        while self._schedule and self._schedule[0][0] <= t_s:
+            at_s, kind, arg = self._schedule.pop(0)
+            if kind == "stall":
+                self._stalled_until = t_s + float(arg)
+                self.log.log("stall", t_s, at_s=at_s, duration_s=arg)
+            elif kind == "disconnect":
+                self._disconnect(t_s, at_s, float(arg))
+            elif kind == "sensor":
+                self.hal.fail_sensor(str(arg))
+                self.log.log("sensor", t_s, at_s=at_s, sensor=arg)
+            elif kind == "stuck":
+                self.hal.stick_valve(int(arg))
+                self.log.log("stuck", t_s, at_s=at_s, channel=arg)
+
+    def _disconnect(self, t_s: float, at_s: float, down_s: float) -> None:
+        """Cut the link: from now on device frames are lost (and logged); after a short
+        drain (so the host reads what was already written) the pty/socket is closed."""
+        self._down_until = t_s + down_s
+        self._down_at = (at_s, down_s)
+        self._close_at = t_s + DISCONNECT_DRAIN_S
+        self._down_seqs = []
+        for k, endpoint in enumerate(self.endpoints):
+            # Frames queued but not yet written are cut off too (a partly written head
+            # still goes out whole): they count as lost.
+            keep = 1 if endpoint.offset else 0
+            cut = list(endpoint.pending)[keep:]
+            while len(endpoint.pending) > keep:
+                endpoint.pending_bytes -= len(endpoint.pending.pop())
+            if k == len(self.endpoints) - 1:
+                self._down_seqs.extend(frame_seq(f) for f in cut)
+        if self.tcp is not None:
+            self.tcp.accepting = False
+
+    def _close_for_disconnect(self) -> None:
+        self._close_at = None
+        if self.pty is not None:
+            self.pty.close()
+        if self.tcp is not None:
+            self.tcp.drop_client()
+
+    def _reconnect(self, t_s: float) -> None:
+        at_s, down_s = self._down_at
+        self._down_until = None
+        if self.pty is not None:
+            self.pty.open()
+        if self.tcp is not None:
+            self.tcp.accepting = True
+        lost = sorted({s for s in self._down_seqs if s is not None})
+        self.log.log("disconnect", t_s, at_s=at_s, down_s=down_s, lost_frames=len(lost),
+                     lost_seqs=lost)
+        self._status("reconnected", port=self.port_path, pts=self.pty.slave_path if self.pty
+                     else None)
+
+    # --- loop -----------------------------------------------------------------------------
+    def stop(self) -> None:
+        self._stop.set()
+
+    def serve(self, duration_s: float | None = None) -> dict:
+        """Run until :meth:`stop`, KeyboardInterrupt or ``duration_s``; returns the summary."""
+        self.started.set()
+        try:
+            while not self._stop.is_set():
+                t_s = self._now_s()
+                if duration_s is not None and t_s >= duration_s:
+                    break
+                self._fire_due(t_s)
+                stalled = self._stalled_until is not None
+                if not stalled:
+                    self._pump_input()
+                self.firmware.step()
+                if not stalled:
+                    for endpoint in self.endpoints:
+                        endpoint.flush()
+                self._wait(stalled)
+        except KeyboardInterrupt:
+            pass
+        finally:
+            self.close()
+        return self.summary()
+
+    def _pump_input(self) -> None:
+        for endpoint in self.endpoints:
+            if isinstance(endpoint, TcpEndpoint):
+                endpoint.accept()
+            data = endpoint.read()
+            if data:
+                self.hal.rx.extend(data)
+
+    def _wait(self, stalled: bool) -> None:
+        timeout = self.firmware.time_to_next_event_us() / 1e6
+        if self._schedule:
+            timeout = min(timeout, max(0.0, self._schedule[0][0] - self._now_s()))
+        timeout = min(timeout, 0.002)  # poll the pty for a host at least every 2 ms
+        if timeout <= 0:
+            return
+        readers, writers = [], []
+        if not stalled:
+            for endpoint in self.endpoints:
+                fd = endpoint.fileno_read()
+                if fd is not None:
+                    readers.append(fd)
+                    if endpoint.pending:
+                        writers.append(fd)
+            if self.tcp is not None and self.tcp.accepting:
+                readers.append(self.tcp.server.fileno())
+        with contextlib.suppress(OSError, ValueError):
+            select.select(readers, writers, [], timeout)
+
+    def close(self) -> None:
+        for endpoint in self.endpoints:
+            with contextlib.suppress(OSError):
+                endpoint.close()
+        if self.port_file is not None:
+            with contextlib.suppress(FileNotFoundError):
+                self.port_file.unlink()
+        if self._tmpdir is not None:
+            with contextlib.suppress(OSError):
+                for p in Path(self._tmpdir).iterdir():
+                    p.unlink()
+                os.rmdir(self._tmpdir)
+            self._tmpdir = None
+
+    def summary(self) -> dict:
+        fw = self.firmware
+        return {
+            "uptime_s": round(self._now_s(), 3),
+            "frames_sent": fw.tx_frames,
+            "host_frames_received": fw.rx_frames,
+            "host_frame_errors": fw.decoder.errors,
+            "control_overruns": fw.control_overruns,
+            "sample_overruns": fw.sample_overruns,
+            "faults_injected": dict(self.log.counts),
+            "lost_frames_injected": len(self.log.lost_seqs()),
+            "port": self.port_path,
+            "url": self.tcp.url if self.tcp else None,
+        }

@@ -1,0 +1,95 @@
+"""Built-in verification geometries (fea.geometries): tags, measures, mesh size, bad input."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import skfem
+
+from fea.geometries import build_region
+
+
+def _measure(region) -> float:
+    m = region.mesh
+    elem = {"MeshTri2": skfem.ElementTriP2, "MeshTet2": skfem.ElementTetP2,
+            "MeshTri1": skfem.ElementTriP1, "MeshTet1": skfem.ElementTetP1}[type(m).__name__]
+    return float(skfem.CellBasis(m, elem(), intorder=4).dx.sum())
+
+
+def _mean_edge(region) -> float:
+    m = region.mesh
+    edges = m.facets if m.dim() == 2 else m.edges
+    return float(np.linalg.norm(np.diff(m.p[:, edges], axis=1)[:, 0], axis=0).mean())
+
+
+def test_thick_cylinder_quarter_ring():
+    region = build_region("thick_cylinder", inner_radius_mm=5.0, outer_radius_mm=10.0,
+                          size_mm=1.0)
+    assert set(region.boundaries) == {"inner", "outer", "x0", "y0"}
+    assert set(region.subdomains) == {"silicone"}
+    assert _measure(region) == pytest.approx(np.pi * (100 - 25) / 4, rel=1e-5)
+    m = region.mesh
+    assert np.allclose(m.p[1, m.facets[:, region.boundaries["y0"]]], 0.0, atol=1e-12)
+    assert 0.6 < _mean_edge(region) < 1.2
+
+
+def test_thick_sphere_octant():
+    region = build_region("thick_sphere", inner_radius_mm=5.0, outer_radius_mm=10.0,
+                          size_mm=2.0)
+    assert isinstance(region.mesh, skfem.MeshTet2)
+    assert set(region.boundaries) == {"inner", "outer", "x0", "y0", "z0"}
+    assert _measure(region) == pytest.approx(np.pi * (1000 - 125) / 6, rel=1e-3)
+    m = region.mesh
+    for axis, name in enumerate(("x0", "y0", "z0")):
+        assert np.allclose(m.p[axis, m.facets[:, region.boundaries[name]]], 0.0, atol=1e-9)
+    r = np.linalg.norm(m.p[:, m.facets[:, region.boundaries["outer"]]], axis=0)
+    assert np.allclose(r, 10.0, atol=1e-9)
+    # every boundary facet carries exactly one tag
+    tagged = np.concatenate(list(region.boundaries.values()))
+    assert np.array_equal(np.sort(tagged), np.sort(m.boundary_facets()))
+
+
+def test_refinement_and_order():
+    coarse = build_region("thick_cylinder", inner_radius_mm=5.0, outer_radius_mm=10.0,
+                          size_mm=2.0)
+    fine = build_region("thick_cylinder", inner_radius_mm=5.0, outer_radius_mm=10.0,
+                        size_mm=1.0)
+    ratio = fine.mesh.t.shape[1] / coarse.mesh.t.shape[1]
+    assert 2.5 < ratio < 6.0  # about 4 in 2D when h halves
+    linear = build_region("thick_cylinder", inner_radius_mm=5.0, outer_radius_mm=10.0,
+                          size_mm=1.0, order=1)
+    assert isinstance(linear.mesh, skfem.MeshTri1)
+
+
+@pytest.mark.parametrize("lengths", [(1.0, 2.0, 0.5), (2.0, 1.0)])
+def test_block_faces(lengths):
+    region = build_region("block", lengths_mm=lengths, size_mm=0.5)
+    axes = "xyz"[: len(lengths)]
+    assert set(region.boundaries) == {f"{a}{s}" for a in axes for s in "01"}
+    assert _measure(region) == pytest.approx(float(np.prod(lengths)), rel=1e-12)
+    m = region.mesh
+    for i, a in enumerate(axes):
+        for side, value in (("0", 0.0), ("1", lengths[i])):
+            x = m.p[i, m.facets[:, region.boundaries[a + side]]]
+            assert np.allclose(x, value, atol=1e-12)
+
+
+@pytest.mark.parametrize(
+    "kind,params,match",
+    [
+        ("thick_cylinder", dict(inner_radius_mm=5, outer_radius_mm=4, size_mm=0.5),
+         "outer_radius_mm = 4"),
+        ("thick_cylinder", dict(inner_radius_mm=-5, outer_radius_mm=4, size_mm=0.5),
+         "inner_radius_mm = -5"),
+        ("thick_sphere", dict(inner_radius_mm=5, outer_radius_mm=10, size_mm=6.0),
+         "mesh.size_mm = 6.0 is not allowed"),
+        ("thick_sphere", dict(inner_radius_mm=5, outer_radius_mm=10, size_mm=1.0, order=3),
+         "mesh.order = 3"),
+        ("block", dict(lengths_mm=(1.0,), size_mm=0.5), "geometry.lengths_mm"),
+        ("block", dict(lengths_mm=(1.0, 0.0), size_mm=0.5), r"geometry.lengths_mm\[1\]"),
+        ("torus", dict(), "geometry.kind = 'torus'"),
+    ],
+)
+def test_bad_parameters_are_named(kind, params, match):
+    with pytest.raises(ValueError, match=match):
+        build_region(kind, **params)

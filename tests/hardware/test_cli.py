@@ -1,0 +1,85 @@
+"""``pasoro rig runs|export|run`` argument handling (the simulator end-to-end is elsewhere)."""
+
+from __future__ import annotations
+
+import csv
+import json
+import subprocess
+import sys
+
+from hardware.recorder import EventRow, RunDatabase, SampleRow
+from validation.cli import run
+
+
+def _db_with_one_run(path):
+    with RunDatabase(path) as db:
+        run_id = db.create_run("single-sweep", {"max_kpa": 20}, note="bench A")
+        db.insert_samples(run_id, [
+            SampleRow(100.0 + i, i * 5000, i, 1, 2, 3, 100, 0, 0, 0, 0, 0, 9.8, 1, 2, 3, 0, 0)
+            for i in range(4)
+        ])
+        db.insert_events(run_id, [EventRow(101.5, "gap", {"lost": 2}, 2, 3)])
+        db.finish_run(run_id, "success")
+    return run_id
+
+
+def test_runs_and_export_json(tmp_path, capsys):
+    db = tmp_path / "r.db"
+    run_id = _db_with_one_run(db)
+    assert run(["rig", "runs", "--db", str(db), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    (entry,) = out["runs"]
+    assert {k: entry[k] for k in ("id", "protocol", "exit_status", "samples", "gaps")} == {
+        "id": run_id, "protocol": "single-sweep", "exit_status": "success", "samples": 4,
+        "gaps": 1}
+    assert entry["missing_samples"] == 2
+    csv_path, ev_path = tmp_path / "s.csv", tmp_path / "e.csv"
+    assert run(["rig", "export", "--db", str(db), "--run", str(run_id), "--csv", str(csv_path),
+                "--events-csv", str(ev_path), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["samples"] == 4 and out["events"] == 1
+    assert out["metadata"]["note"] == "bench A"
+    with open(csv_path) as fh:
+        assert [int(r["seq"]) for r in csv.DictReader(fh)] == [0, 1, 2, 3]
+
+
+def test_bad_inputs_exit_2_with_one_line(tmp_path, capsys):
+    db = tmp_path / "r.db"
+    _db_with_one_run(db)
+    cases = [
+        (["rig", "runs", "--db", str(tmp_path / "none.db")], "--db = "),
+        (["rig", "export", "--db", str(db), "--run", "9", "--csv", "x.csv"], "--run = 9"),
+        (["rig", "run", "step", "--db", str(db)], "--port = None"),
+        (["rig", "run", "step", "--port", "loop://", "--db", str(db), "--dwell-s", "0"],
+         "--dwell-s = 0.0"),
+        (["rig", "run", "single-sweep", "--port", "loop://", "--db", str(db), "--groups",
+          "1,x"], "--groups = '1,x'"),
+        (["rig", "run", "--port", "loop://", "--db", str(db)], "PROTOCOL = None"),
+        (["rig", "run", "--port", "loop://", "--db", str(db), "--resume", "1"],
+         "--resume = 1 is not allowed: that run already succeeded"),
+    ]
+    for argv, match in cases:
+        assert run(argv) == 2, argv
+        err = capsys.readouterr().err
+        assert match in err, (argv, err)
+        assert "Traceback" not in err and err.count("\n") == 1
+
+
+def test_unreachable_port_fails_with_exit_1_and_records_a_failed_run(tmp_path, capsys):
+    db = tmp_path / "r.db"
+    code = run(["rig", "run", "step", "--port", "/nonexistent/tty", "--db", str(db),
+                "--no-progress"])
+    assert code == 1
+    assert "cannot open /nonexistent/tty" in capsys.readouterr().err
+    with RunDatabase(db) as d:
+        (r,) = d.list_runs()
+        assert r.exit_status == "fail"
+
+
+def test_subprocess_runs_json(tmp_path):
+    db = tmp_path / "r.db"
+    _db_with_one_run(db)
+    proc = subprocess.run([sys.executable, "-m", "validation.cli", "rig", "runs", "--db",
+                           str(db), "--json"], capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 0, proc.stderr
+    assert json.loads(proc.stdout)["runs"][0]["samples"] == 4
