@@ -83,13 +83,13 @@ class GeometrySpec(_Strict):
                 raise _KeyError(key, value, f"not a key of geometry.kind = {self.kind!r}")
             if value is None and key in required:
                 raise _KeyError(key, None, f"required for geometry.kind = {self.kind!r}")
-        if self.kind in ("thick_cylinder", "thick_sphere"):
-            if not self.outer_radius_mm > self.inner_radius_mm:
-                raise _KeyError(
-                    "outer_radius_mm",
-                    self.outer_radius_mm,
-                    f"must be > geometry.inner_radius_mm = {self.inner_radius_mm}",
-                )
+        radial = self.kind in ("thick_cylinder", "thick_sphere")
+        if radial and not self.outer_radius_mm > self.inner_radius_mm:
+            raise _KeyError(
+                "outer_radius_mm",
+                self.outer_radius_mm,
+                f"must be > geometry.inner_radius_mm = {self.inner_radius_mm}",
+            )
         if self.lengths_mm is not None and len(self.lengths_mm) not in (2, 3):
             raise _KeyError("lengths_mm", self.lengths_mm, "give 2 (plane strain) or 3 lengths")
         return self

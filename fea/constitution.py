@@ -127,17 +127,16 @@ def _cross_outer(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 class Tangent:
     """dP/dF in the structured form every term of this energy has (no 81-component array):
 
-    ``A = dd D⊗D + fh (F⊗H + H⊗F) + hh H⊗H + ii I⊠I + hxh H⊙H``
+    ``A = ff F⊗F + fh (F⊗H + H⊗F) + hh H⊗H + ii I⊠I + hxh H⊙H``
 
     with (I⊠I)_iJkL = d_ik d_JL and (H⊙H)_iJkL = H_iL H_kJ. Coefficients have the leading
     (point) shape; ``fea.forms.element_stiffness`` contracts each term with its own cheap
-    pattern (rank-1 products, a gradient Gram matrix, spatial gradients).
+    pattern (a 2x2 quadratic form in vc(F), vc(H), a gradient Gram matrix, spatial gradients).
     """
 
     F: np.ndarray
     H: np.ndarray
-    D: np.ndarray
-    dd: np.ndarray
+    ff: np.ndarray
     fh: np.ndarray
     hh: np.ndarray
     ii: np.ndarray
@@ -148,9 +147,9 @@ class Tangent:
         c = lambda a: np.asarray(a)[..., None, None, None, None]  # noqa: E731
         eye = np.eye(3)
         ii = np.einsum("ik,JL->iJkL", eye, eye)
-        F, H, D = self.F, self.H, self.D
+        F, H = self.F, self.H
         return (
-            c(self.dd) * _outer(D, D)
+            c(self.ff) * _outer(F, F)
             + c(self.fh) * (_outer(F, H) + _outer(H, F))
             + c(self.hh) * _outer(H, H)
             + c(self.ii) * ii
@@ -159,8 +158,7 @@ class Tangent:
 
     def add(self, hh: np.ndarray, hxh: np.ndarray) -> Tangent:
         """A copy with extra H⊗H and H⊙H coefficients (volumetric / pressure terms)."""
-        return Tangent(self.F, self.H, self.D, self.dd, self.fh, self.hh + hh, self.ii,
-                       self.hxh + hxh)
+        return Tangent(self.F, self.H, self.ff, self.fh, self.hh + hh, self.ii, self.hxh + hxh)
 
 
 def yeoh_isochoric(
@@ -174,7 +172,8 @@ def yeoh_isochoric(
     """Isochoric Yeoh energy W (MPa), stress P and tangent (or None).
 
     dI1bar/dF = D = J^-2/3 (2F - 2/3 I1 H); d2I1bar/dF2 = J^-2/3 [2 I⊠I - 4/3 (F⊗H + H⊗F)
-    + 4/9 I1 H⊗H + 2/3 I1 H⊙H]; A = W'' D⊗D + W' d2I1bar/dF2.
+    + 4/9 I1 H⊗H + 2/3 I1 H⊙H]; A = W'' D⊗D + W' d2I1bar/dF2, where D⊗D = a^2 F⊗F +
+    ab (F⊗H + H⊗F) + b^2 H⊗H with D = a F + b H.
     """
     J, H, I1 = invariants(F) if kinematics is None else kinematics
     jm23 = np.cbrt(J) ** -2
@@ -187,9 +186,11 @@ def yeoh_isochoric(
         return W, P, None
     W11 = 2.0 * c20 + 6.0 * c30 * x
     s = W1 * jm23
-    zero = np.zeros_like(J)
-    return W, P, Tangent(F, H, D, W11 + zero, -(4.0 / 3.0) * s, (4.0 / 9.0) * I1 * s,
-                         2.0 * s, (2.0 / 3.0) * I1 * s)
+    a, b = 2.0 * jm23, -(2.0 / 3.0) * I1 * jm23  # D = a F + b H
+    return W, P, Tangent(
+        F, H, W11 * a * a, W11 * a * b - (4.0 / 3.0) * s,
+        W11 * b * b + (4.0 / 9.0) * I1 * s, 2.0 * s, (2.0 / 3.0) * I1 * s,
+    )
 
 
 def volumetric_penalty(

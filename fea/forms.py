@@ -65,8 +65,8 @@ def point_data(basis: skfem.AbstractBasis, analysis: Analysis) -> PointData:
     # ElementVector interleaves components: local dof a*dim + c is component c of function a.
     first = [basis.basis[a * dim][0] for a in range(nbs)]
     grad = np.stack([f.grad[0] for f in first]).transpose(2, 3, 0, 1)
-    value = np.stack([f.value[0] for f in first]).transpose(1, 2, 0)
-    X = np.asarray(basis.global_coordinates().value).transpose(1, 2, 0)
+    value = np.stack([np.asarray(f)[0] for f in first]).transpose(1, 2, 0)
+    X = np.asarray(basis.global_coordinates()).transpose(1, 2, 0)
     weight = np.asarray(basis.dx, dtype=float)
     hoop = None
     if analysis == "axisymmetric":
@@ -89,7 +89,7 @@ def deformation_gradient(pd: PointData, u: np.ndarray) -> np.ndarray:
     """F (e, q, 3, 3) at the points from the global displacement vector u (mm)."""
     ue = u[pd.dofs]
     dim = pd.dim
-    F = np.zeros(pd.weight.shape + (3, 3))
+    F = np.zeros((*pd.weight.shape, 3, 3))
     F[..., :dim, :dim] = np.einsum("eac,eqaI->eqcI", ue, pd.grad)
     F[..., 0, 0] += 1.0
     F[..., 1, 1] += 1.0
@@ -134,38 +134,35 @@ def _sum_outer(V: np.ndarray, W: np.ndarray) -> np.ndarray:
 def element_stiffness(pd: PointData, tangent: Tangent) -> np.ndarray:
     """K[e, a, c, b, d] = integral dF(a, c) : A : dF(b, d), A in ``Tangent``'s structured form.
 
-    Rank-1 terms S⊗T give vc(S) ⊗ vc(T); I⊠I gives delta_cd (grad phi_a . grad phi_b) (+ the
-    hoop-hoop product); H⊙H gives h_ad h_bc with the spatial gradients h_a = H grad phi_a
-    (+ hoop-hoop times H33^2). Each is one batched matrix product per element over the points.
+    The rank-1 part is a 2x2 quadratic form in vc(F), vc(H) (virtual contractions); I⊠I gives
+    delta_cd (grad phi_a . grad phi_b) (+ the hoop-hoop product); H⊙H gives h_ad h_bc with the
+    spatial gradients h_a = H grad phi_a (+ hoop-hoop times H33^2). Each is one batched matrix
+    product per element over the points.
     """
     dim = pd.dim
     ne, nq, na = pd.value.shape
     n = na * dim
     w = pd.weight
     t = tangent
-    vD = virtual_contract(pd, t.D).reshape(ne, nq, n)
     vF = virtual_contract(pd, t.F).reshape(ne, nq, n)
     vH = virtual_contract(pd, t.H).reshape(ne, nq, n)
-    V = np.concatenate([vD, vF, vH], axis=1)
+    V = np.concatenate([vF, vH], axis=1)
     Wm = np.concatenate(
         [
-            (w * t.dd)[..., None] * vD,
-            (w * t.fh)[..., None] * vH,
+            (w * t.ff)[..., None] * vF + (w * t.fh)[..., None] * vH,
             (w * t.fh)[..., None] * vF + (w * t.hh)[..., None] * vH,
         ],
         axis=1,
     )
     K = _sum_outer(V, Wm).reshape(ne, na, dim, na, dim)
     # I⊠I: Gram matrix of the reference gradients on the component diagonal
-    G = pd.grad
-    gram = _sum_outer(
-        np.swapaxes(G, 2, 3).reshape(ne, nq * dim, na),
-        (np.swapaxes(G, 2, 3) * (w * t.ii)[..., None, None]).reshape(ne, nq * dim, na),
-    )
+    Gt = np.swapaxes(pd.grad, 2, 3)  # (e, q, I, a)
+    gram = _sum_outer(Gt.reshape(ne, nq * dim, na),
+                      (Gt * (w * t.ii)[..., None, None]).reshape(ne, nq * dim, na))
     for c in range(dim):
         K[:, :, c, :, c] += gram
     # H⊙H: h_ad h_bc with h[e, q, a, k] = sum_J H_kJ dphi_a/dX_J
-    h = np.matmul(G, np.swapaxes(t.H[..., :dim, :dim], -1, -2))
+    h = np.matmul(pd.grad, np.swapaxes(t.H[..., :dim, :dim], -1, -2))
     hh = _sum_outer(h.reshape(ne, nq, n), ((w * t.hxh)[..., None, None] * h).reshape(ne, nq, n))
     K += hh.reshape(ne, na, dim, na, dim).transpose(0, 1, 4, 3, 2)
     if pd.hoop is not None:

@@ -63,6 +63,7 @@ def _check_mesh(size_mm: float, order: int, smallest_length_mm: float) -> None:
 
 
 def _mesh_and_write(gmsh, dim: int, size_mm: float, order: int, path: Path) -> Path:
+    """Mesh with uniform element size ``size_mm``, set the order, write MSH 4.1 (binary)."""
     gmsh.option.setNumber("Mesh.MeshSizeMin", size_mm)
     gmsh.option.setNumber("Mesh.MeshSizeMax", size_mm)
     gmsh.option.setNumber("Mesh.MeshSizeFromCurvature", 0)
@@ -132,7 +133,7 @@ def thick_sphere(
         groups: dict[str, list[int]] = {k: [] for k in ("inner", "outer", "x0", "y0", "z0")}
         tol = 1e-6 * B
         for _, tag in gmsh.model.getBoundary(octant, oriented=False):
-            xmin, ymin, zmin, xmax, ymax, zmax = gmsh.model.getBoundingBox(2, tag)
+            xmax, ymax, zmax = gmsh.model.getBoundingBox(2, tag)[3:]
             if xmax < tol:
                 groups["x0"].append(tag)
             elif ymax < tol:

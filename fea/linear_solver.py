@@ -31,13 +31,22 @@ class SparsePattern:
     """
 
     def __init__(self, rows: np.ndarray, cols: np.ndarray, n: int) -> None:
-        key = rows.astype(np.int64) * n + cols.astype(np.int64)
-        unique, self.position = np.unique(key, return_inverse=True)
+        # scipy's C++ COO -> CSR conversion finds the structure; the position of every COO
+        # entry is then a search of its (row, col) key among the sorted CSR keys (faster than
+        # np.unique(return_inverse) on 10^7 entries).
+        rows = rows.astype(np.int64, copy=False)
+        cols = cols.astype(np.int64, copy=False)
+        ones = np.ones(rows.size, dtype=np.int8)
+        structure = sp.csr_matrix((ones, (rows, cols)), shape=(n, n))
+        structure.sum_duplicates()
+        structure.sort_indices()
         self.n = n
-        self.row = (unique // n).astype(np.int64)
-        self.col = (unique % n).astype(np.int32)
-        self.indptr = np.concatenate(([0], np.cumsum(np.bincount(self.row, minlength=n))))
-        self.nnz = unique.size
+        self.indptr = structure.indptr.astype(np.int64)
+        self.col = structure.indices.astype(np.int32)
+        self.row = np.repeat(np.arange(n, dtype=np.int64), np.diff(self.indptr))
+        self.nnz = self.col.size
+        keys = self.row * n + self.col
+        self.position = np.searchsorted(keys, rows * n + cols)
 
     def csr_data(self, values: np.ndarray) -> np.ndarray:
         return np.bincount(self.position, weights=values, minlength=self.nnz)
@@ -102,13 +111,15 @@ class DirectSolver:
 
             self._pardiso = PyPardisoSolver(mtype=-2 if symmetric else 11)
             p = self._pardiso
+            # Measured on a 29k-DOF P2/P1 sphere (2 cores): nested dissection without
+            # scaling/matching and two-level factorization was fastest (0.51 s vs 0.69 s for
+            # the defaults) at the same residual (1e-13).
             p.set_iparm(1, 1)  # user-set iparm
-            p.set_iparm(2, 3)  # parallel nested dissection ordering
+            p.set_iparm(2, 2)  # METIS nested dissection ordering
             p.set_iparm(8, 2)  # max iterative refinement steps
             p.set_iparm(10, 8 if symmetric else 13)  # pivot perturbation 1e-8 / 1e-13
-            # scaling + weighted matching: recommended for saddle-point (u/p) systems
-            p.set_iparm(11, 1)
-            p.set_iparm(13, 1)
+            p.set_iparm(11, 0)  # no scaling
+            p.set_iparm(13, 0)  # no weighted matching
             p.set_iparm(24, 1)  # two-level parallel factorization
         elif kind != "superlu":
             raise ValueError(f"linear_solver = {kind!r} is not allowed: 'pardiso' or 'superlu'")
@@ -159,7 +170,7 @@ class DirectSolver:
             try:
                 self._pardiso.set_phase(-1)
                 self._pardiso._call_pardiso(self._A, np.zeros((self._A.shape[0], 1)))
-            except Exception:  # noqa: BLE001 - best effort
+            except Exception:
                 pass
             self._analysed = False
 

@@ -3,15 +3,19 @@
 Load stepping: the load factor t goes from 0 to 1 (pressures, prescribed displacements and
 rotations, and the volume-control target all ramp with t). The first increment is
 ``1/steps``; a failed step is retried from the last converged state with half the increment,
-at most ``MAX_CUTS`` times in a row; after an easy step (<= ``EASY_ITERATIONS`` iterations) the
-increment grows by ``GROWTH`` but never beyond ``1/steps`` (so ``steps`` is also the minimum
-number of reported steps). The predictor extrapolates the last two converged states.
+down to ``1/steps / 2^MAX_CUTS`` (then the solve stops); after an easy step
+(<= ``EASY_ITERATIONS`` iterations) the increment grows by ``GROWTH`` but never beyond
+``1/steps`` (so ``steps`` is also the minimum number of reported steps). The predictor
+extrapolates the last two converged states.
 
 Convergence is relative, never absolute (all must hold):
 
 * force residual on the free displacement dofs: ``||R_u|| <= tol * scale``, with ``scale`` the
-  larger of ``||f_ext||`` (the step's pressure load) and ``||R_c||`` (the reactions at
-  constrained dofs, for displacement-driven steps);
+  largest of ``||f_ext||`` (the step's pressure load), ``||R_c||`` (the reactions at
+  constrained dofs, for displacement-driven steps) and a round-off floor
+  ``FORCE_FLOOR * mu * L^(dim-1)`` (mean small-strain shear modulus, L = volume^(1/dim); 2D:
+  per unit thickness) that only matters for (nearly) stress-free states such as a rigid
+  rotation, where the other two vanish;
 * mixed u/p: ``||r_p|| <= tol * ||m||`` (volumetric-strain residual, m_i = integral psi_i);
 * volume control: ``|V_target - V| <= tol * V_target``;
 * the prescribed displacements are reached.
@@ -41,6 +45,7 @@ EASY_ITERATIONS = 4
 GROWTH = 1.5
 LINE_SEARCH_CUTS = 6
 DIVERGENCE = 1e10
+FORCE_FLOOR = 1e-6
 
 
 @dataclass
@@ -87,6 +92,12 @@ class NewtonSolver:
         self.ff = None
         self.fc = s.pattern.block(s.free_map, s.con_map)
         self.con = s.dirichlet.dofs
+        w = s.cell.weight.sum(axis=1)
+        volume = float(w.sum())
+        mu = float(np.sum(2.0 * s.mf.c10 * w) / volume)
+        # force ~ stress * area; plane strain: per unit thickness, area ~ L
+        area = np.sqrt(volume) if s.analysis == "plane_strain" else volume ** (2.0 / 3.0)
+        self.force_floor = FORCE_FLOOR * mu * area
 
     # -- linear algebra --------------------------------------------------------------------
     def _solver_for(self, data: np.ndarray) -> DirectSolver:
@@ -118,8 +129,8 @@ class NewtonSolver:
         free_u = s.free[: s.n_u]
         r_u = r[: s.n_u][free_u]
         reaction = np.linalg.norm(r[self.con]) if self.con.size else 0.0
-        scale = max(ev.external_norm, reaction)
-        parts = [np.linalg.norm(r_u) / scale if scale > 0 else np.linalg.norm(r_u)]
+        scale = max(ev.external_norm, reaction, self.force_floor)
+        parts = [np.linalg.norm(r_u) / scale]
         if s.mixed:
             parts.append(np.linalg.norm(r[s.n_u : s.n_u + s.n_p]) / np.linalg.norm(s.p_volume))
         if s.vc is not None:
@@ -144,7 +155,7 @@ class NewtonSolver:
         x = x_start.copy()
         target_c = s.dirichlet.values(t)
         ev = self._evaluate(x, t, True)
-        if not ev.min_J > 0:
+        if not ev.min_det_f > 0:
             return StepOutcome(False, x, None, 0, [], self._inverted(ev))
         norms: list[float] = []
         merit, parts = self._norms(ev, x, t)
@@ -192,7 +203,7 @@ class NewtonSolver:
         for k in range(LINE_SEARCH_CUTS + 1):
             trial = x + alpha * dx
             ev = self._evaluate(trial, t, tangent=(k == 0))
-            if ev.min_J > 0 and np.isfinite(ev.residual).all():
+            if ev.min_det_f > 0 and np.isfinite(ev.residual).all():
                 m, _ = self._norms(ev, trial, t)
                 if k == 0 and (m < merit or merit == 0.0):
                     return trial, ev, ""
@@ -200,7 +211,7 @@ class NewtonSolver:
                     best = (m, trial, ev)
                 if m < merit:
                     break
-            elif ev.min_J <= 0:
+            elif ev.min_det_f <= 0:
                 inverted = ev
             alpha *= 0.5
         if best is not None and (best[0] < merit or inverted is None):
@@ -214,7 +225,7 @@ class NewtonSolver:
 
     def _inverted(self, ev: Evaluation) -> str:
         return (
-            f"inverted element: J = {ev.min_J:.3g} <= 0 in element {ev.worst_element} "
+            f"inverted element: J = {ev.min_det_f:.3g} <= 0 in element {ev.worst_element} "
             "(load step too large or mesh too distorted)"
         )
 
@@ -228,7 +239,7 @@ class NewtonSolver:
         t, t_prev = 0.0, 0.0
         dt_max = 1.0 / p.steps
         dt = dt_max
-        cuts = 0
+        dt_min = dt_max / 2**MAX_CUTS
         steps: list[StepResult] = []
         message = "converged"
         total_iterations = 0
@@ -250,7 +261,6 @@ class NewtonSolver:
                 if out.converged:
                     x_prev, t_prev = x, t
                     x, t = out.x, t_new
-                    cuts = 0
                     result = self._step_result(out, t)
                     steps.append(result)
                     bar.update(t, len(steps), out.iterations)
@@ -259,14 +269,13 @@ class NewtonSolver:
                     if out.iterations <= EASY_ITERATIONS:
                         dt = min(dt_max, dt * GROWTH)
                 else:
-                    cuts += 1
-                    if cuts > MAX_CUTS:
+                    dt *= 0.5
+                    if dt < dt_min * (1 - 1e-12):
                         message = (
                             f"max step cuts ({MAX_CUTS}) reached at load factor {t:.6g} "
                             f"(trying {t_new:.6g}): {out.reason}"
                         )
                         break
-                    dt *= 0.5
         finally:
             bar.close()
             if self.solver is not None:

@@ -63,7 +63,7 @@ def _embed(v: np.ndarray) -> np.ndarray:
     """Pad a (..., dim) vector field to 3 components."""
     if v.shape[-1] == 3:
         return v
-    out = np.zeros(v.shape[:-1] + (3,))
+    out = np.zeros((*v.shape[:-1], 3))
     out[..., : v.shape[-1]] = v
     return out
 

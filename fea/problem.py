@@ -95,6 +95,10 @@ class Problem:
     max_newton_iterations: int = 25
     tolerance: float = 1e-8  # relative to the load's scale (||f_ext|| of the step)
     linear_solver: Literal["auto", "pardiso", "superlu"] = "auto"
+    # extension of the contract: cell quadrature intorder (None: 2 for tets = 4 points, 4 for
+    # triangles); tets with curved interior edges pass the patch test exactly only with >= 3
+    # (use 5: scikit-fem's 3 and 4 rules have negative weights)
+    quadrature_order: int | None = None
 
 
 @dataclass

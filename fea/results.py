@@ -93,17 +93,11 @@ def cauchy_stress(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(sigma (elems, points, 3, 3) MPa, J, hydrostatic pressure p) at quadrature points.
 
-    sigma = P F^T / J with P from ``fea.constitution`` (isochoric Yeoh plus the volumetric
-    part: ``-p J F^-T`` in the mixed formulation, ``K (J-1) J F^-T`` in the displacement one).
+    sigma = P_iso F^T / J - p I, with P_iso the isochoric Yeoh stress of ``fea.constitution``
+    and p (positive in compression) the mixed formulation's pressure field, or
+    p = -K (J-1) = -U'(J) in the displacement formulation (U = K/2 (J-1)^2).
     """
-    from fea.constitution import (
-        invariants,
-        material_fields,
-        pressure_coupling,
-        volumetric_penalty,
-        yeoh_isochoric,
-    )
-
+    from fea.constitution import invariants, material_fields, yeoh_isochoric
     from fea.forms import deformation_gradient, point_data
 
     region = solution.problem.region
@@ -113,16 +107,15 @@ def cauchy_stress(
     mat = material_fields(
         solution.problem.materials, region.subdomains, region.mesh.t.shape[1]
     ).at_points()
-    _, P, _ = yeoh_isochoric(F, mat.c10, mat.c20, mat.c30, tangent=False, kinematics=kin)
+    P_iso = yeoh_isochoric(F, mat.c10, mat.c20, mat.c30, tangent=False, kinematics=kin)[1]
     if step.p is not None and projector.basis_p is not None:
-        p = np.asarray(projector.basis_p.interpolate(step.p).value)
-        _, Pv, _, _ = pressure_coupling(F, p, tangent=False, kinematics=kin)
+        p = np.asarray(projector.basis_p.interpolate(step.p))
     else:
         inv_k = np.broadcast_to(mat.inv_bulk, J.shape)
         bulk = np.divide(1.0, inv_k, out=np.zeros_like(J), where=inv_k > 0)
-        _, Pv, _ = volumetric_penalty(F, bulk, tangent=False, kinematics=kin)
         p = -bulk * (J - 1.0)
-    sigma = np.einsum("...iJ,...kJ->...ik", P + Pv, F) / J[..., None, None]
+    sigma = np.einsum("...iJ,...kJ->...ik", P_iso, F) / J[..., None, None]
+    sigma = sigma - p[..., None, None] * np.eye(3)
     return sigma, J, p
 
 
@@ -181,7 +174,6 @@ def _write_pvd(path: Path, entries: list[tuple[float, str]]) -> None:
 def render_png(vtu_path: Path, png_path: Path, dim: int) -> Path:
     """Off-screen picture of the deformed shape colored by von Mises (pyvista)."""
     import pyvista as pv
-
     import vtk
 
     vtk.vtkObject.GlobalWarningDisplayOff()  # "bad X server connection" etc. on headless hosts

@@ -27,7 +27,7 @@ CLOSED_FORM_SHAPE = {"thick_cylinder": "cylinder", "thick_sphere": "sphere"}
 
 
 def build_region(case: Case, mesh_path: str | Path | None = None) -> Region:
-    """Mesh (built-in kinds) or read (``mesh``) the case's geometry; ``mesh_path`` keeps the .msh."""
+    """Mesh (built-in kinds) or read (``mesh``) the case's geometry; keep the .msh at mesh_path."""
     from fea import geometries
     from fea.mesh_io import read_msh
 
@@ -172,14 +172,18 @@ def closed_form_error(case: Case, problem: Problem, rows: list[dict]) -> dict | 
     if kind in CLOSED_FORM_SHAPE:
         from fea.closed_form import inner_stretch
 
-        exact = inner_stretch(
-            CLOSED_FORM_SHAPE[kind],
-            last["pressure_kpa"] / 1000.0,
-            material,
-            case.geometry.inner_radius_mm,
-            case.geometry.outer_radius_mm,
-        )
         fe = last["inner_stretch"]
+        try:
+            exact = inner_stretch(
+                CLOSED_FORM_SHAPE[kind],
+                last["pressure_kpa"] / 1000.0,
+                material,
+                case.geometry.inner_radius_mm,
+                case.geometry.outer_radius_mm,
+            )
+        except ValueError as exc:  # beyond the closed form's range: report, don't fail
+            return {"quantity": "inner stretch a/A", "fe": fe, "closed_form": None,
+                    "note": str(exc)}
         return {
             "quantity": "inner stretch a/A at the last step's pressure",
             "fe": fe,

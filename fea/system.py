@@ -47,7 +47,7 @@ class Evaluation:
 
     residual: np.ndarray  # (n,)
     data: np.ndarray | None  # CSR data of the full tangent in the pattern's order
-    min_J: float
+    min_det_f: float
     worst_element: int
     external_norm: float  # ||f_ext|| (pressure loads) on the u dofs
     volumes: dict[str, float]
@@ -87,6 +87,9 @@ def validate(problem: Problem) -> None:
         )
     if not (np.isfinite(problem.tolerance) and 0.0 < problem.tolerance < 1.0):
         raise ValueError(f"tolerance = {problem.tolerance!r} is not allowed: in (0, 1)")
+    q = problem.quadrature_order
+    if q is not None and (not isinstance(q, int) or not 1 <= q <= 10):
+        raise ValueError(f"quadrature_order = {q!r} is not allowed: None or an integer 1..10")
     if problem.formulation not in ("auto", "mixed", "displacement"):
         raise ValueError(
             f"formulation = {problem.formulation!r} is not allowed: 'auto', 'mixed' or "
@@ -136,7 +139,7 @@ def validate(problem: Problem) -> None:
 class System:
     """Bases, dof maps, material fields and the assembly of residual and tangent."""
 
-    def __init__(self, problem: Problem, intorder: int | None = None) -> None:
+    def __init__(self, problem: Problem) -> None:
         validate(problem)
         self.problem = problem
         region = self.region = problem.region
@@ -155,7 +158,7 @@ class System:
             )
         self.mixed = formulation == "mixed"
         self.formulation = formulation
-        order = intorder if intorder is not None else DEFAULT_INTORDER[self.dim]
+        order = problem.quadrature_order or DEFAULT_INTORDER[self.dim]
         e2, e1 = _elements(mesh)
         self.basis_u = skfem.CellBasis(mesh, skfem.ElementVector(e2), intorder=order)
         self.cell = point_data(self.basis_u, self.analysis)
@@ -166,7 +169,7 @@ class System:
         self.n_p = 0
         if self.mixed:
             self.basis_p = skfem.CellBasis(mesh, e1, intorder=order)
-            self.psi = np.stack([b[0].value for b in self.basis_p.basis]).transpose(1, 2, 0)
+            self.psi = np.stack([np.asarray(b[0]) for b in self.basis_p.basis]).transpose(1, 2, 0)
             self.p_dofs = self.basis_p.element_dofs.T + self.n_u  # (e, m)
             self.n_p = self.basis_p.N
             wpsi = self.psi * self.cell.weight[..., None]
@@ -235,16 +238,16 @@ class System:
         return out
 
     def evaluate(self, x: np.ndarray, load_factor: float, tangent: bool) -> Evaluation:
-        """Residual (and tangent values) at x; ``min_J <= 0`` flags an inverted element."""
+        """Residual (and tangent values) at x; ``min_det_f <= 0`` flags an inverted element."""
         u = x[: self.n_u]
         cell, mp = self.cell, self.mp
         F = deformation_gradient(cell, u)
         kin = invariants(F)
         J = kin[0]
         worst = int(np.argmin(J.min(axis=1)))
-        min_J = float(J[worst].min())
-        if not (min_J > 0.0 and np.isfinite(F).all()):
-            return Evaluation(np.full(self.n, np.nan), None, min_J, worst, np.nan, {})
+        min_det_f = float(J[worst].min())
+        if not (min_det_f > 0.0 and np.isfinite(F).all()):
+            return Evaluation(np.full(self.n, np.nan), None, min_det_f, worst, np.nan, {})
         _, P, A = yeoh_isochoric(F, mp.c10, mp.c20, mp.c30, tangent, kinematics=kin)
         residual = np.zeros(self.n)
         values = []
@@ -293,4 +296,4 @@ class System:
             if tangent:
                 values.append(border_values(vc_terms.load, vc_terms.volume_gradient))
         data = self.pattern.csr_data(np.concatenate(values)) if tangent else None
-        return Evaluation(residual, data, min_J, worst, float(np.linalg.norm(f_ext)), volumes)
+        return Evaluation(residual, data, min_det_f, worst, float(np.linalg.norm(f_ext)), volumes)

@@ -33,13 +33,19 @@ TET10, TRI6, TET4, TRI3 = 11, 9, 4, 2
 
 @dataclass
 class MeshReport:
-    """Counts and quality of the generated volume mesh."""
+    """Counts and quality of the generated volume mesh.
+
+    ``min_scaled_jacobian`` is gmsh's ``minSJ`` over the quadratic elements (1 for valid
+    straight-sided elements, < 0 for inverted ones); ``min_sicn`` is gmsh's signed
+    inverse condition number of the element shape (0 degenerate .. 1 regular).
+    """
 
     path: str
     nodes: int
     elements: int
     element_type: str
     min_scaled_jacobian: float
+    min_sicn: float
     groups: dict[str, int]
 
     def as_dict(self) -> dict[str, Any]:
@@ -97,9 +103,12 @@ def generate(built: BuiltModel, dim: int = 3, path: str | Path | None = None) ->
 
     gmsh.option.setNumber("Mesh.Algorithm", 6)
     gmsh.option.setNumber("Mesh.Algorithm3D", 10 if dim == 3 else 1)
-    gmsh.option.setNumber("Mesh.ElementOrder", 1)
+    # Straight-sided quadratic elements: projecting mid-edge nodes onto the spline coil and
+    # the folds took 3x the meshing time here and left inverted elements (minSJ < 0), see
+    # README; the geometry error is the linear facets' chordal error.
+    gmsh.option.setNumber("Mesh.ElementOrder", 2)
+    gmsh.option.setNumber("Mesh.SecondOrderLinear", 1)
     gmsh.model.mesh.generate(dim)
-    gmsh.model.mesh.setOrder(2)
     etype = TET10 if dim == 3 else TRI6
     tags: list[int] = []
     groups: dict[str, int] = {}
@@ -116,6 +125,7 @@ def generate(built: BuiltModel, dim: int = 3, path: str | Path | None = None) ->
     if not tags:
         raise RuntimeError("mesh generation produced no volume elements")
     q = gmsh.model.mesh.getElementQualities(tags, "minSJ")
+    sicn = gmsh.model.mesh.getElementQualities(tags, "minSICN")
     node_tags, _, _ = gmsh.model.mesh.getNodes()
     out = ""
     if path is not None:
@@ -130,6 +140,7 @@ def generate(built: BuiltModel, dim: int = 3, path: str | Path | None = None) ->
         elements=len(tags),
         element_type="tetra10" if dim == 3 else "triangle6",
         min_scaled_jacobian=float(np.min(q)),
+        min_sicn=float(np.min(sicn)),
         groups=groups,
     )
 

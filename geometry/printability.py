@@ -147,7 +147,7 @@ def wall_thickness_samples_mm(
     tri, normal, area2 = tri[keep], normal[keep], area2[keep]
     normal = normal / area2[:, None]
     rng = np.random.default_rng(seed)
-    pick = rng.choice(len(tri), size=min(samples, len(tri)), replace=False, p=area2 / area2.sum())
+    pick = rng.choice(len(tri), size=samples, replace=True, p=area2 / area2.sum())
     a, b = rng.random((2, len(pick)))
     flip = a + b > 1.0
     a[flip], b[flip] = 1.0 - a[flip], 1.0 - b[flip]
@@ -156,6 +156,7 @@ def wall_thickness_samples_mm(
     directions = -normal[pick]
     origins = points + 1e-4 * directions
     dist, index = _ray_hits(origins, directions, tri)
+    dist = dist + 1e-4
     hit = index >= 0
     facing = np.zeros(len(pick), dtype=bool)
     facing[hit] = np.einsum("ij,ij->i", normal[index[hit]], normal[pick][hit]) < -np.cos(
@@ -163,6 +164,10 @@ def wall_thickness_samples_mm(
     )
     return np.where(facing, dist, np.inf)
 
+
+#: A wall counts as thin only when it is more than this fraction under the limit (faceting
+#: of a round wall by the mesh costs up to about 0.1 %).
+WALL_TOLERANCE = 0.01
 
 #: Share of the surface allowed below the minimum wall (sampling noise at wall ends).
 THIN_SHARE_LIMIT = 0.01
@@ -177,7 +182,7 @@ def wall_report(
     """Sampled minimum wall, the surface share below ``min_wall_mm`` and the verdict."""
     t = wall_thickness_samples_mm(vertices, faces, samples)
     finite = t[np.isfinite(t)]
-    share = float(np.mean(t < min_wall_mm))
+    share = float(np.mean(t < (1.0 - WALL_TOLERANCE) * min_wall_mm))
     return {
         "min_wall_mm": float(finite.min()) if finite.size else float("nan"),
         "thin_area_share": share,

@@ -82,8 +82,8 @@ class BuiltModel:
 # -- primitives --------------------------------------------------------------------------
 
 
-def _revolve(polygon: np.ndarray) -> int:
-    """Revolve a closed (r, z) polygon (in the xz half-plane) 360 degrees about z."""
+def _revolve(polygon: np.ndarray, seam_rad: float = 0.0) -> int:
+    """Revolve a closed (r, z) polygon 360 degrees about z, its seam at angle ``seam_rad``."""
     import gmsh
 
     occ = gmsh.model.occ
@@ -93,7 +93,21 @@ def _revolve(polygon: np.ndarray) -> int:
     out = occ.revolve([(2, surface)], 0, 0, 0, 0, 0, 1, 2 * math.pi)
     vols = [t for d, t in out if d == 3]
     occ.remove([(2, surface)], recursive=True)
+    if seam_rad:
+        occ.rotate([(3, vols[0])], 0, 0, 0, 0, 0, 1, seam_rad)
     return vols[0]
+
+
+def _seam_angle(fae: FAEParameters) -> float:
+    """Angle (rad) in the middle of the widest gap between channels: booleans of the ribs
+    with the revolution seam produced an inverted solid when a rib sat on the seam."""
+    angles = sorted(a % 360.0 for a in fae.channel_angles_deg)
+    if not angles:
+        return 0.0
+    gaps = [((angles[(i + 1) % len(angles)] - a) % 360.0 or 360.0, a) for i, a in
+            enumerate(angles)]
+    gap, start = max(gaps)
+    return math.radians(start + gap / 2)
 
 
 def _coil(fau: FAUParameters, z_base: float) -> int:
@@ -122,16 +136,19 @@ def _coil(fau: FAUParameters, z_base: float) -> int:
 
 
 def _rib(fau: FAUParameters, width_mm: float, angle_rad: float, z0: float, z1: float) -> int:
-    """Solid rib across an expansion zone at ``angle_rad``: box clipped to the cylinder."""
+    """Solid rib across an expansion zone at ``angle_rad`` (a box, radially ``ri - m`` to
+    ``R + m/2``).
+
+    It stands ``m/2`` proud of the outer cylinder on purpose: a rib clipped exactly to the
+    cylinder let OCC merge its face into the FAU's outer cylinder, which gmsh then failed to
+    mesh (broken seam loop).
+    """
     import gmsh
 
     occ = gmsh.model.occ
-    ri, R = fau.side_wall_inner_radius_mm, fau.outer_radius_mm
-    x0 = ri - fau.min_wall_mm  # a ledge of a castable size, no sliver at r = ri
-    box = occ.addBox(x0, -width_mm / 2, z0, R - x0 + 1.0, width_mm, z1 - z0)
-    cyl = occ.addCylinder(0, 0, z0, 0, 0, z1 - z0, R)
-    out, _ = occ.intersect([(3, box)], [(3, cyl)])
-    tag = out[0][1]
+    ri, R, m = fau.side_wall_inner_radius_mm, fau.outer_radius_mm, fau.min_wall_mm
+    x0 = ri - m  # a ledge of a castable size, no sliver at r = ri
+    tag = occ.addBox(x0, -width_mm / 2, z0, R + m / 2 - x0, width_mm, z1 - z0)
     occ.rotate([(3, tag)], 0, 0, 0, 0, 0, 1, angle_rad)
     return tag
 
@@ -171,7 +188,8 @@ def _stack(fae: FAEParameters, z_start: float = 0.0, ribs: bool = True) -> _Stac
 
     occ = gmsh.model.occ
     fau, n = fae.fau, fae.layers
-    envelope = _revolve(profile.envelope_outline(fau, n))
+    seam = _seam_angle(fae)
+    envelope = _revolve(profile.envelope_outline(fau, n), seam)
     air: dict[int, int] = {}
     rib_tags: dict[int, list[int]] = {k: [] for k in range(1, n + 1)}
     if ribs:
@@ -185,7 +203,7 @@ def _stack(fae: FAEParameters, z_start: float = 0.0, ribs: bool = True) -> _Stac
             out, _ = occ.fuse([(3, envelope)], all_ribs, removeObject=True, removeTool=False)
             envelope = out[0][1]
     for k in range(1, n + 1):
-        cav = _revolve(profile.cavity_outline(fau, k, include_inlet=(k == 1)))
+        cav = _revolve(profile.cavity_outline(fau, k, include_inlet=(k == 1)), seam)
         if k == 1 and z_start < 0:
             rin = fau.inlet_diameter_mm / 2
             bore = occ.addCylinder(0, 0, z_start, 0, 0, -z_start + 0.5, rin)

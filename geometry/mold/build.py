@@ -66,9 +66,14 @@ def core_with_prints(core: CoreSpec, settings: MoldSettings, solid: mf.Manifold 
     """The core (``solid`` or the core's own) plus its prints, each ``core_print_length_mm``."""
     pieces = [core.solid if solid is None else solid]
     for pr in core.prints:
-        start = np.asarray(pr.exit_mm) - EMBED_MM * np.asarray(pr.direction)
-        end = np.asarray(pr.exit_mm) + settings.core_print_length_mm * np.asarray(pr.direction)
-        pieces.append(cylinder_between(start, end, pr.diameter_mm / 2, 32))
+        exit_point, d = np.asarray(pr.exit_mm), np.asarray(pr.direction)
+        end = exit_point + settings.core_print_length_mm * d
+        pieces.append(cylinder_between(exit_point, end, pr.diameter_mm / 2, 32))
+        # the joint: a plug inside the channel bore, overlapping the print and the core
+        plug_r = 0.45 * min(pr.channel_diameter_mm, pr.diameter_mm)
+        pieces.append(
+            cylinder_between(exit_point - EMBED_MM * d, exit_point + EMBED_MM * d, plug_r, 16)
+        )
     return union_all(pieces)
 
 
@@ -167,6 +172,8 @@ class CoreMold:
     parts: list[Part]
     cavity: mf.Manifold
     slots_to_cut: list[str]
+    vent_count: int = 0
+    key_count: int = 0
 
 
 def build_core_mold(core: CoreSpec, settings: MoldSettings) -> CoreMold:
@@ -207,7 +214,7 @@ def build_core_mold(core: CoreSpec, settings: MoldSettings) -> CoreMold:
         Part(f"{core.name}_mold_a", half_a, "printed", up=(0.0, 1.0, 0.0), explode=(0, e, 0)),
         Part(f"{core.name}_mold_b", half_b, "printed", up=(0.0, -1.0, 0.0), explode=(0, -e, 0)),
     ]
-    return CoreMold(parts, cavity, slots_to_cut)
+    return CoreMold(parts, cavity, slots_to_cut, len(pour.vents), keys.count)
 
 
 def _bounds(solid: mf.Manifold) -> tuple[tuple[float, ...], tuple[float, ...]]:

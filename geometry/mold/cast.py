@@ -21,12 +21,15 @@ class CorePrint:
     """A core print: the stub of wax that continues an air channel out of the cast.
 
     It starts at ``exit_mm`` on the cast's surface and runs along the unit vector
-    ``direction`` into the mold, where a socket of the same shape locates the core.
+    ``direction`` into the mold, where a socket of the same shape locates the core; it joins
+    the core through the channel's own bore (``channel_diameter_mm``), so nothing of the print
+    reaches into the silicone.
     """
 
     exit_mm: tuple[float, float, float]
     direction: tuple[float, float, float]
     diameter_mm: float
+    channel_diameter_mm: float
 
 
 @dataclass(frozen=True)

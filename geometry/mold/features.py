@@ -16,7 +16,7 @@ import numpy as np
 from geometry.mold.cast import CoilHelix
 from geometry.mold.highpoints import HighPoint, point_in_polygon
 from geometry.mold.settings import MoldSettings
-from geometry.mold.solids import cylinder_between, union_all
+from geometry.mold.solids import box, cylinder_between, union_all
 
 #: Overlap of a feature into the solid it is joined to, so booleans never leave slivers.
 EMBED_MM = 0.5
@@ -136,30 +136,32 @@ def pour_features(
 
 
 def coil_seats(coils: Sequence[CoilHelix], outer_radius_mm: float, settings: MoldSettings):
-    """Cradle ribs in the parting plane that hold each coil's lowest and highest turn.
+    """Comb seats in the parting plane that locate each coil (one at +x, one at -x).
 
-    At both azimuths of the parting plane (+x and -x), a round rib of ``coil_seat_width_mm``
-    runs radially from 0.5 mm inside the coil's inner edge into the mold wall, its crest at the
-    wire's centre height below the lowest and above the highest wire crossing; the caller
-    subtracts the wire itself, which leaves a cradle half a wire deep that locates the wire
-    radially and axially. Returns the rib solid and the number of ribs.
+    A comb is a rib of width ``coil_seat_width_mm`` (split by the parting plane, half on each
+    mold half) from just outside the coil's centre line radially out into the mold wall,
+    spanning the two central wire crossings at its azimuth from the lower wire's centre
+    height to the upper one's. The caller subtracts the wire, which leaves a shallow notch at
+    each crossing; the comb's end sits at ``r_c + f r_w`` with ``f`` chosen so that the tooth
+    between the notches keeps ``min_wall_mm`` (``pitch - 2 r_w sqrt(1 - f^2) >= min_wall``).
+    The two opposite combs centre the coil along the parting plane and, with the notches,
+    hold it axially; they stay within the coil's own height, so they keep the coil's
+    castable margin from the cavity. Returns the combs and their number.
     """
-    ribs = []
-    w = settings.coil_seat_width_mm
+    combs = []
+    half = settings.coil_seat_width_mm / 2
     for coil in coils:
         rw = coil.wire_diameter_mm / 2
-        r_in = coil.radius_mm - rw - 0.5
+        gap = (coil.pitch_mm - settings.min_wall_mm) / (2.0 * rw)
+        f = float(np.sqrt(1.0 - gap**2)) if gap < 1.0 else 0.0
+        r_seat = coil.radius_mm + f * rw
         for azimuth, sign in ((0.0, 1.0), (np.pi, -1.0)):
-            z = coil.crossings_z_mm(azimuth)
-            if z.size == 0:
+            z = np.sort(coil.crossings_z_mm(azimuth))
+            if z.size < 2:
                 continue
-            for zc in (z.min() - w / 2, z.max() + w / 2):
-                ribs.append(
-                    cylinder_between(
-                        (sign * r_in, 0.0, zc),
-                        (sign * (outer_radius_mm + EMBED_MM + 1.0), 0.0, zc),
-                        w / 2,
-                        24,
-                    )
-                )
-    return union_all(ribs), len(ribs)
+            mid = (z.size - 1) // 2
+            z_lo, z_hi = z[mid], z[mid + 1]
+            r_out = outer_radius_mm + EMBED_MM + 1.0
+            x0, x1 = sorted((sign * r_seat, sign * r_out))
+            combs.append(box((x0, -half, z_lo), (x1, half, z_hi)))
+    return union_all(combs), len(combs)

@@ -49,15 +49,15 @@ def _rib_slabs(fae: FAEParameters, azimuth_rad: float, layer: int) -> object:
     return rotate_z(union_all(slabs), azimuth_rad)
 
 
-def _radius_at(polygon: np.ndarray, z: float) -> float:
-    """Largest radius of a closed (r, z) polygon's boundary at height ``z`` (0 if none)."""
-    r0, z0 = polygon[:, 0], polygon[:, 1]
-    r1, z1 = np.roll(r0, -1), np.roll(z0, -1)
-    crosses = (z0 - z) * (z1 - z) <= 0.0
-    flat = crosses & (z0 == z1)
+def _radius_at(polygon: np.ndarray, z: np.ndarray) -> np.ndarray:
+    """Largest radius of a closed (r, z) polygon's boundary at each height ``z`` (0 if none)."""
+    r0, z0 = polygon[:, 0][None, :], polygon[:, 1][None, :]
+    r1, z1 = np.roll(r0, -1, axis=1), np.roll(z0, -1, axis=1)
+    zz = np.asarray(z, dtype=float)[:, None]
+    crosses = (z0 - zz) * (z1 - zz) <= 0.0
     with np.errstate(divide="ignore", invalid="ignore"):
-        r = np.where(flat, np.maximum(r0, r1), r0 + (z - z0) * (r1 - r0) / (z1 - z0))
-    return float(r[crosses].max()) if crosses.any() else 0.0
+        r = np.where(z0 == z1, np.maximum(r0, r1), r0 + (zz - z0) * (r1 - r0) / (z1 - z0))
+    return np.where(crosses, r, 0.0).max(axis=1)
 
 
 def rib_volume_mm3(fae: FAEParameters, layer: int, samples: int = 4000) -> float:
@@ -77,17 +77,14 @@ def rib_volume_mm3(fae: FAEParameters, layer: int, samples: int = 4000) -> float
         (fau.expansion_zone_height_mm),
         fau.height_mm,
     )
-    total = 0.0
-    for lo in (zb + tp, zb + h - tp - he):
-        dz = he / samples
-        for z in lo + dz * (np.arange(samples) + 0.5):
-            rho = _radius_at(polygon, float(z))
-            if rho <= r_in:
-                continue
-            y = min(half, np.sqrt(rho**2 - r_in**2))
-            area = y * np.sqrt(rho**2 - y**2) + rho**2 * np.arcsin(y / rho) - 2.0 * r_in * y
-            total += area * dz
-    return float(total)
+    dz = he / samples
+    mid = dz * (np.arange(samples) + 0.5)
+    z = np.concatenate([zb + tp + mid, zb + h - tp - he + mid])
+    rho = _radius_at(polygon, z)
+    rho = rho[rho > r_in]
+    y = np.minimum(half, np.sqrt(rho**2 - r_in**2))
+    area = y * np.sqrt(rho**2 - y**2) + rho**2 * np.arcsin(y / rho) - 2.0 * r_in * y
+    return float(area.sum() * dz)
 
 
 def fae_silicone_volume_mm3(fae: FAEParameters) -> float:
@@ -135,7 +132,11 @@ def fae_cast(fae: FAEParameters, settings: MoldSettings, name: str = "fae") -> C
             solid = solid + rod
             exit_point = (float(x), float(y), 0.0)
             length = floor
-        prints = (CorePrint(exit_point, (0.0, 0.0, -1.0), _print_diameter_mm(d_channel, settings)),)
+        prints = (
+            CorePrint(
+                exit_point, (0.0, 0.0, -1.0), _print_diameter_mm(d_channel, settings), d_channel
+            ),
+        )
         cores.append(
             CoreSpec(
                 name=f"core_L{layer}",

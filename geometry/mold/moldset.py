@@ -75,6 +75,9 @@ class VolumeCheck:
             "sprue_vent_volume_mm3": self.sprue_vent_volume_mm3,
             "relative_error_vs_analytic": self.error_vs_analytic,
             "relative_error_vs_solid": self.error_vs_solid,
+            "relative_error_vs_analytic_with_seats": (
+                (self.cast_volume_mm3 + self.seat_volume_mm3) / self.silicone_volume_mm3 - 1.0
+            ),
             "within_tolerance": bool(
                 abs(self.error_vs_analytic) <= VOLUME_TOLERANCE
                 and abs(self.error_vs_solid) <= VOLUME_TOLERANCE
@@ -143,16 +146,9 @@ def build_mold_set(cast: CastModel, settings: MoldSettings, quantity: int = 1) -
     outer = build_outer_mold(cast, settings)
     parts = list(outer.parts)
     warnings = list(outer.warnings)
-    lift = 1.4 * (cast.z_range_mm[1] - cast.z_range_mm[0]) + 20.0
-    for k, core in enumerate(cast.cores):
-        parts.append(
-            Part(
-                core.name,
-                core_with_prints(core, settings),
-                "wax",
-                explode=(0.0, 0.0, lift * (k + 1)),
-            )
-        )
+    lift = 0.8 * (cast.z_range_mm[1] - cast.z_range_mm[0]) + 10.0
+    for core in cast.cores:
+        parts.append(Part(core.name, core_with_prints(core, settings), "wax", explode=(0, 0, lift)))
         if core.channel_slenderness > SLENDER_WAX_LIMIT:
             warnings.append(
                 f"{core.name}: its wax channel is {core.channel_slenderness:.0f} diameters long "
@@ -237,6 +233,8 @@ def render_exploded(mold_set: MoldSet, path: Path, window: tuple[int, int] = (12
         mesh = to_trimesh(part.solid)
         offset = np.asarray(part.explode, dtype=float)
         if part.name.endswith("_mold_a"):
+            # turned 180 deg about z, so the core's imprint on the parting face shows
+            mesh.vertices[:, :2] *= -1.0
             side += 1.0
             (xl, _, _, xh, _, _) = mold_set.outer.box.bounding_box()
             offset = np.array([1.6 * (xh - xl) * side, 0.0, 0.0])

@@ -6,8 +6,10 @@ Two hard limits are applied to the command itself, after the PI:
 
 - it stays in ``[0, max_kpa]``: with a regulator whose gain is at most 1 and no overshoot
   the channel's pressure can then never exceed ``max_kpa``, whatever the targets;
-- it changes by at most ``slew_kpa_per_s * dt`` per tick: a first-order valve fed by such a
-  command cannot change its pressure faster than the slew limit either.
+- it changes by at most ``slew_kpa_per_s * dt`` per tick: a first-order valve (time
+  constant tau) fed by such a command changes its pressure at most at
+  ``slew * (1 + dt / tau)`` (the extra term is the zero-order hold of one tick: 2 % for
+  dt = 1 ms, tau = 50 ms).
 
 The integral only runs while the command is not held by a limit (conditional integration,
 anti-windup). MicroPython-compatible.

@@ -35,7 +35,9 @@ class DistanceFilter:
     A reading is a drop-out if it is non-finite, outside ``[min_mm, max_mm]`` (a missed echo
     reads 0 or the timeout range), or jumps more than ``max_jump_mm`` from the median of the
     last ``window`` good readings. ``relock`` consecutive rejected readings that agree among
-    themselves within ``max_jump_mm`` are taken as a real fast move and accepted.
+    themselves within ``max_jump_mm`` are taken as a real fast move and accepted. The last
+    good value is held for at most ``max_hold`` consecutive rejected readings; after that
+    (a failed sensor, not a drop-out) the output is NaN until a good reading arrives.
     """
 
     def __init__(
@@ -45,14 +47,18 @@ class DistanceFilter:
         max_jump_mm: float = 15.0,
         window: int = 5,
         relock: int = 5,
+        max_hold: int = 20,
     ) -> None:
         if not 0 <= min_mm < max_mm:
             raise ValueError(f"min_mm, max_mm = {min_mm}, {max_mm} is not allowed: 0 <= min < max")
-        if max_jump_mm <= 0 or window < 1 or relock < 2:
+        if max_jump_mm <= 0 or window < 1 or relock < 2 or max_hold < 0:
             raise ValueError(
-                f"max_jump_mm = {max_jump_mm}, window = {window}, relock = {relock} is not "
-                "allowed: max_jump_mm > 0, window >= 1, relock >= 2"
+                f"max_jump_mm = {max_jump_mm}, window = {window}, relock = {relock}, "
+                f"max_hold = {max_hold} is not allowed: max_jump_mm > 0, window >= 1, "
+                "relock >= 2, max_hold >= 0"
             )
+        self.max_hold = max_hold
+        self._held = 0
         self.min_mm, self.max_mm, self.max_jump_mm = float(min_mm), float(max_mm), max_jump_mm
         self.good: deque[float] = deque(maxlen=window)
         self.pending: list[float] = []
@@ -72,8 +78,10 @@ class DistanceFilter:
             self.good.append(d)
             self.pending.clear()
             self.accepted += 1
+            self._held = 0
             return d
         self.rejected += 1
+        self._held += 1
         if in_range:
             if self.pending and abs(d - self.pending[-1]) > self.max_jump_mm:
                 self.pending.clear()
@@ -82,5 +90,8 @@ class DistanceFilter:
                 self.good.clear()
                 self.good.extend(self.pending)
                 self.pending.clear()
+                self._held = 0
                 return d
-        return self.good[-1] if self.good else math.nan
+        if not self.good or self._held > self.max_hold:
+            return math.nan
+        return self.good[-1]

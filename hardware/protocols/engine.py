@@ -40,7 +40,7 @@ class RunEngine:
         acquisition: Acquisition,
         window_fraction: float = 0.25,
         progress: bool = True,
-        max_restarts: int = 3,
+        max_restarts: int = 10,
     ) -> None:
         if not 0 < window_fraction <= 1:
             raise ValueError(f"window_fraction = {window_fraction} is not allowed: (0, 1]")

@@ -22,6 +22,7 @@ import select
 import socket
 import tempfile
 import threading
+import time
 import tty
 from collections import deque
 from pathlib import Path
@@ -36,6 +37,10 @@ from hardware.simulator.sim_hal import SimHal
 MAX_PENDING_BYTES = 1 << 20
 #: After a disconnect starts, the endpoint stays open this long so the host drains it.
 DISCONNECT_DRAIN_S = 0.05
+#: Once a host opens the pty, output is held (queued) this long before it is written, so a
+#: host that flushes its input right after opening (pyserial reset_input_buffer) loses
+#: nothing.
+HOST_GRACE_S = 0.05
 
 
 class _Endpoint:
@@ -73,8 +78,12 @@ class _Endpoint:
         self.pending_bytes = 0
         self.offset = 0
 
+    @property
+    def writable(self) -> bool:
+        return self.connected
+
     def flush(self) -> None:
-        while self.pending and self.connected:
+        while self.pending and self.writable:
             head = self.pending[0]
             try:
                 n = self._write(head[self.offset :] if self.offset else head)
@@ -108,6 +117,7 @@ class PtyEndpoint(_Endpoint):
         self.master: int | None = None
         self.slave_path: str | None = None
         self.host_present = False
+        self._present_since = 0.0
 
     def open(self) -> None:
         master, slave = os.openpty()
@@ -137,8 +147,18 @@ class PtyEndpoint(_Endpoint):
     def connected(self) -> bool:
         return self.master is not None and self.host_present
 
+    @property
+    def writable(self) -> bool:
+        # Output is held (queued, not lost) for HOST_GRACE_S after a host opened the pty.
+        return self.connected and time.monotonic() - self._present_since >= HOST_GRACE_S
+
     def fileno_read(self) -> int | None:
-        return self.master if self.connected else None
+        return self.master if self.master is not None and self.host_present else None
+
+    def _present(self) -> None:
+        if not self.host_present:
+            self._present_since = time.monotonic()
+        self.host_present = True
 
     def read(self) -> bytes:
         """Host bytes (maybe empty); also notices a host opening or closing the port."""
@@ -147,7 +167,7 @@ class PtyEndpoint(_Endpoint):
         try:
             data = os.read(self.master, 65536)
         except BlockingIOError:
-            self.host_present = True
+            self._present()
             return b""
         except OSError as exc:
             if exc.errno != errno.EIO:
@@ -156,7 +176,7 @@ class PtyEndpoint(_Endpoint):
                 self.clear()
             self.host_present = False
             return b""
-        self.host_present = True
+        self._present()
         return data
 
     def _write(self, data: bytes) -> int:
@@ -261,6 +281,7 @@ class SimulatorServer:
         self._down_until: float | None = None
         self._down_seqs: list[int] = []
         self._close_at: float | None = None
+        self._awaiting_host_since: float | None = None
         self._schedule = self.plan.timed_events()
         self.endpoints: list = []
         self._tmpdir = None
@@ -300,7 +321,10 @@ class SimulatorServer:
     # --- device output --------------------------------------------------------------------
     def _on_device_frame(self, frame: bytes) -> None:
         t_s = self._now_s()
-        if self._down_until is not None:
+        if self._awaiting_host_since is not None and self._host_back():
+            self._log_disconnect(t_s)
+        if self._down_until is not None or self._awaiting_host_since is not None:
+            # Lost to the disconnect: until a host is back on the reopened link.
             self._down_seqs.append(frame_seq(frame))
             return
         wire_frame = self.link.apply(frame, t_s)
@@ -360,17 +384,27 @@ class SimulatorServer:
             self.tcp.drop_client()
 
     def _reconnect(self, t_s: float) -> None:
-        at_s, down_s = self._down_at
+        """Reopen the pty / accept again; the loss is logged once a host is back."""
         self._down_until = None
         if self.pty is not None:
             self.pty.open()
         if self.tcp is not None:
             self.tcp.accepting = True
+        self._awaiting_host_since = t_s
+        self._status("reconnected", port=self.port_path,
+                     pts=self.pty.slave_path if self.pty else None)
+
+    def _host_back(self) -> bool:
+        """After a disconnect: has a host opened the link again?"""
+        return any(e.connected for e in self.endpoints)
+
+    def _log_disconnect(self, t_s: float) -> None:
+        at_s, down_s = self._down_at
         lost = sorted({s for s in self._down_seqs if s is not None})
         self.log.log("disconnect", t_s, at_s=at_s, down_s=down_s, lost_frames=len(lost),
                      lost_seqs=lost)
-        self._status("reconnected", port=self.port_path, pts=self.pty.slave_path if self.pty
-                     else None)
+        self._awaiting_host_since = None
+        self._down_seqs = []
 
     # --- loop -----------------------------------------------------------------------------
     def stop(self) -> None:
@@ -420,7 +454,7 @@ class SimulatorServer:
                 fd = endpoint.fileno_read()
                 if fd is not None:
                     readers.append(fd)
-                    if endpoint.pending:
+                    if endpoint.pending and endpoint.writable:
                         writers.append(fd)
             if self.tcp is not None and self.tcp.accepting:
                 readers.append(self.tcp.server.fileno())
@@ -428,6 +462,8 @@ class SimulatorServer:
             select.select(readers, writers, [], timeout)
 
     def close(self) -> None:
+        if self._awaiting_host_since is not None or self._down_until is not None:
+            self._log_disconnect(self._now_s())  # the host never came back
         for endpoint in self.endpoints:
             with contextlib.suppress(OSError):
                 endpoint.close()

@@ -139,7 +139,7 @@ def test_mesh_case_with_cavities_constraints_and_subdomains(tmp_path):
     assert isinstance(materials["coil"], LinearElasticMaterial)
     assert isinstance(materials["silicone"], YeohMaterial)
     assert materials["silicone"].c10_mpa > 0
-    with pytest.raises(ValueError, match="material.subdomain.coil is not allowed"):
+    with pytest.raises(ValueError, match=r"material\.subdomain\.coil is not allowed"):
         build_materials(case.material, ["silicone"])
     bad = copy.deepcopy(data)
     bad["constraint"][1]["axis"] = [0, 0, 0]
@@ -149,7 +149,7 @@ def test_mesh_case_with_cavities_constraints_and_subdomains(tmp_path):
     assert "load.cavity_pressure_kpa = 3.0 is not allowed" in _error(bad)
     bad = copy.deepcopy(data)
     bad["material"]["name"] = "unobtainium"
-    with pytest.raises(ValueError, match="material.name = 'unobtainium' is not allowed"):
+    with pytest.raises(ValueError, match=r"material\.name = 'unobtainium' is not allowed"):
         build_materials(parse_case(bad).material, ["silicone"])
 
 

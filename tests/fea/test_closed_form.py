@@ -52,7 +52,7 @@ def test_small_strain_limit_matches_lame(shape):
 @pytest.mark.parametrize("shape,n", [("cylinder", 1), ("sphere", 2)])
 def test_thin_wall_membrane_limit(shape, n):
     # thin wall t << A: hoop stress sigma = p A / (n t); strain = sigma (1-nu)/E... at nu=1/2
-    # the incompressible membrane: cylinder (plane strain) p = 4 mu t eps / A, sphere 12 mu t eps / A
+    # incompressible membrane: cylinder (plane strain) p = 4 mu t eps / A, sphere 12 mu t eps / A
     a, t = 100.0, 0.01
     mu = 2 * YEOH.c10_mpa
     eps = 1e-7

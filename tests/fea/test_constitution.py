@@ -38,7 +38,7 @@ def _fd_gradient(fun, F: np.ndarray, h: float = 1e-6) -> np.ndarray:
 
 def test_yeoh_stress_is_energy_derivative():
     F = _random_F(20)
-    W, P, _ = yeoh_isochoric(F, *C, tangent=False)
+    _W, P, _ = yeoh_isochoric(F, *C, tangent=False)
     P_fd = _fd_gradient(lambda G: yeoh_isochoric(G, *C, tangent=False)[0], F)
     assert np.allclose(P, P_fd, rtol=1e-7, atol=1e-10 * np.abs(P).max())
 
@@ -56,18 +56,18 @@ def _full(F: np.ndarray, hh: np.ndarray, hxh: np.ndarray) -> np.ndarray:
     """4th-order tensor hh H⊗H + hxh H⊙H."""
     _, H, _ = invariants(F)
     z = np.zeros(F.shape[0])
-    return Tangent(F, H, np.zeros_like(F), z, z, hh, z, hxh).full()
+    return Tangent(F, H, z, z, hh, z, hxh).full()
 
 
 def test_volumetric_penalty_and_pressure_coupling_derivatives():
     F = _random_F(10)
     K = 3.7
-    U, P, terms = volumetric_penalty(F, K)
+    _U, P, terms = volumetric_penalty(F, K)
     A = _full(F, *terms)
     assert np.allclose(P, _fd_gradient(lambda G: volumetric_penalty(G, K)[0], F), rtol=1e-6)
     assert np.allclose(A, _fd_gradient(lambda G: volumetric_penalty(G, K)[1], F), atol=1e-6)
     p = RNG.standard_normal(10)
-    J, Pp, terms, dPdp = pressure_coupling(F, p)
+    _J, Pp, terms, dPdp = pressure_coupling(F, p)
     Ap = _full(F, *terms)
     energy = lambda G: -p * (np.linalg.det(G) - 1.0)  # noqa: E731
     assert np.allclose(Pp, _fd_gradient(energy, F), atol=1e-8)
@@ -117,7 +117,7 @@ def test_material_fields_by_subdomain_and_errors():
     assert np.isclose(1 / mf.inv_bulk[3], 2.0e5 / (3 * (1 - 0.6)))
     mf = material_fields({"*": soft, "coil": steel}, sub, 5)
     assert mf.incompressible.tolist() == [True, True, True, False, True]
-    with pytest.raises(ValueError, match="'spring'.*not a subdomain"):
+    with pytest.raises(ValueError, match=r"'spring'.*not a subdomain"):
         material_fields({"spring": steel}, sub, 4)
     with pytest.raises(ValueError, match="no material"):
         material_fields({"coil": steel}, sub, 4)

@@ -93,3 +93,29 @@ def test_block_faces(lengths):
 def test_bad_parameters_are_named(kind, params, match):
     with pytest.raises(ValueError, match=match):
         build_region(kind, **params)
+
+
+@pytest.mark.parametrize(
+    "lengths,mode",
+    [((1.0, 1.0, 1.0), "uniaxial"), ((1.0, 1.0, 1.0), "equibiaxial"),
+     ((1.0, 1.0, 1.0), "pure_shear"), ((1.0, 0.5), "pure_shear")],
+)
+def test_block_case_homogeneous_nominal_stress(lengths, mode):
+    # the block case against the incompressible Yeoh homogeneous closed forms
+    # P = 2 (l - l^-m) W1 (m = 2, 5, 3), computed here from W1 at the mode's I1
+    from fea.case import parse_case
+    from fea.run import run_case
+
+    lam, c10, c20 = 1.3, 0.011, 0.0002
+    case = parse_case({
+        "geometry": {"kind": "block", "lengths_mm": list(lengths)},
+        "mesh": {"size_mm": 0.5, "order": 2},
+        "material": {"model": "yeoh", "c10_mpa": c10, "c20_mpa": c20, "incompressible": True},
+        "load": {"mode": mode, "stretch": lam, "steps": 2},
+    })
+    result = run_case(case, None, progress=False)
+    i1, m = {"uniaxial": (lam**2 + 2 / lam, 2), "equibiaxial": (2 * lam**2 + lam**-4, 5),
+             "pure_shear": (lam**2 + 1 + lam**-2, 3)}[mode]
+    exact_kpa = 2 * (lam - lam**-m) * (c10 + 2 * c20 * (i1 - 3)) * 1000
+    assert result["steps"][-1]["nominal_stress_kpa"] == pytest.approx(exact_kpa, rel=1e-6)
+    assert result["error_vs_closed_form"]["rel_error"] < 1e-6

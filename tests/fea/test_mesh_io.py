@@ -29,7 +29,7 @@ def _two_boxes(path, order=2):
         occ.synchronize()
         faces = {"base": [], "top": [], "cavity_L1": []}
         for _, tag in gmsh.model.getEntities(2):
-            x0, y0, z0, x1, y1, z1 = gmsh.model.getBoundingBox(2, tag)
+            _, y0, z0, x1, _, z1 = gmsh.model.getBoundingBox(2, tag)
             if z1 < 1e-6:
                 faces["base"].append(tag)
             elif z0 > 1 - 1e-6:
@@ -182,7 +182,7 @@ def test_missing_file_and_no_volume_cells(tmp_path):
         read_msh(tmp_path / "nope.msh")
     import meshio
 
-    lines = meshio.Mesh(np.zeros((2, 3)) + [[0, 0, 0], [1, 0, 0]], [("line", [[0, 1]])])
+    lines = meshio.Mesh(np.array([[0.0, 0, 0], [1, 0, 0]]), [("line", [[0, 1]])])
     lines.write(tmp_path / "lines.msh", file_format="gmsh")
     with pytest.raises(ValueError, match="no tetra10/tetra/triangle6/triangle cells"):
         read_msh(tmp_path / "lines.msh")

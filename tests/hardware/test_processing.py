@@ -130,6 +130,10 @@ def test_distance_filter_rejects_dropouts_and_relocks_on_real_moves():
     assert moved[:3] == [99, 99, 99]  # rejected until 4 agreeing readings relock
     assert moved[3:] == [162, 161]
     assert math.isnan(DistanceFilter().update(0.0))
+    failed = DistanceFilter(max_hold=3)
+    out = [failed.update(d) for d in (100, *([float("nan")] * 5))]
+    assert out[:4] == [100, 100, 100, 100]  # drop-outs bridged ...
+    assert all(math.isnan(v) for v in out[4:])  # ... a failed sensor is not
 
 
 def test_force_calibration_recovers_known_polynomial():

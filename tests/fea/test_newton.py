@@ -1,0 +1,165 @@
+"""Newton-Raphson, load stepping, failure handling, constraints, reactions and solvers."""
+
+import itertools
+
+import numpy as np
+import pytest
+
+from fea.constraints import rotation_matrix
+from fea.linear_solver import pardiso_available
+from fea.materials import YeohMaterial
+from fea.newton import NewtonSolver
+from fea.problem import Fixed, Pressure, Problem, Rotation, VolumeControl, solve
+from tests.fea._core_meshes import box_region, ring_region
+
+SOFT = YeohMaterial(0.011, 0.0002)
+COMPRESSIBLE = YeohMaterial(0.011, 0.0002, bulk_modulus_mpa=0.1)
+
+
+def _uniaxial(lam: float, material=SOFT, **kw) -> Problem:
+    cons = [Fixed("x0", (0,)), Fixed("y0", (1,)), Fixed("z0", (2,)),
+            Fixed("x1", (0,), lam - 1.0)]
+    return Problem(box_region(1), {"*": material}, cons, **kw)
+
+
+@pytest.mark.parametrize(
+    ("change", "match"),
+    [
+        (dict(steps=0), "steps = 0"),
+        (dict(tolerance=0.0), "tolerance = 0.0"),
+        (dict(formulation="displacement"), "formulation = 'displacement' is not allowed"),
+        (dict(constraints=[Fixed("nowhere", (0,))]), "constraints\\[0\\].boundary = 'nowhere'"),
+        (dict(constraints=[Fixed("x0", (3,))]), "constraints\\[0\\].components = \\(3,\\)"),
+        (dict(loads=[Pressure("top", 0.01)]), "loads\\[0\\].boundary = 'top'"),
+        (dict(volume_control=VolumeControl("x7", 1.0)), "volume_control.boundary = 'x7'"),
+        (dict(materials={"gel": SOFT}), "materials key 'gel'"),
+        (dict(linear_solver="mumps"), "linear_solver = 'mumps'"),
+    ],
+)
+def test_bad_problem_definitions_raise_before_assembly(change, match):
+    problem = _uniaxial(1.2)
+    for key, value in change.items():
+        setattr(problem, key, value)
+    with pytest.raises(ValueError, match=match):
+        solve(problem, progress=False)
+
+
+def test_rotation_not_allowed_in_axisymmetry():
+    region = ring_region(5.0, 10.0, 1, 2, "axisymmetric")
+    problem = Problem(region, {"*": SOFT}, [Rotation("z0", (0, 0, 1), (0, 0, 0), 0.1)])
+    with pytest.raises(ValueError, match="Rotation is not allowed in an axisymmetric"):
+        solve(problem, progress=False)
+
+
+def test_quadratic_convergence_and_on_step_callback():
+    seen = []
+    sol = solve(_uniaxial(2.0, steps=3), progress=False, on_step=seen.append)
+    assert sol.converged and sol.message == "converged"
+    assert [s.load_factor for s in seen] == pytest.approx([1 / 3, 2 / 3, 1.0])
+    assert sol.newton_iterations_total == sum(s.newton_iterations for s in sol.steps)
+    for step in sol.steps:
+        r = step.residual_norms
+        assert r[-1] < 1e-8
+        for prev, nxt in itertools.pairwise(r):
+            if 1e-12 < prev < 0.1:
+                assert nxt < 10 * prev**2  # quadratic rate of the consistent tangent
+
+
+def test_tolerance_is_relative_so_units_do_not_matter():
+    """Scaling all moduli and loads by 1e6 gives the same iterations and displacements."""
+    region = ring_region(5.0, 10.0, 2, 4, "plane_strain")
+    cons = [Fixed("x0", (0,)), Fixed("y0", (1,))]
+    sols = []
+    for scale in (1.0, 1e6):
+        mat = YeohMaterial(0.011 * scale, 0.0002 * scale)
+        sols.append(solve(Problem(region, {"*": mat}, cons, [Pressure("inner", 0.008 * scale)],
+                                  steps=3), progress=False))
+    a, b = sols
+    assert [s.newton_iterations for s in a.steps] == [s.newton_iterations for s in b.steps]
+    assert np.allclose(a.steps[-1].u, b.steps[-1].u, rtol=1e-7, atol=1e-9)
+    assert np.allclose(a.steps[-1].p * 1e6, b.steps[-1].p, rtol=1e-6)
+
+
+def test_inverted_element_is_detected_with_a_clear_message():
+    solver = NewtonSolver(_uniaxial(1.5), progress=False)
+    s = solver.system
+    x = np.zeros(s.n)
+    x[: s.n_u] = -2.0 * s.basis_u.doflocs[np.arange(s.n_u) % 3, np.arange(s.n_u)]
+    out = solver.step(x, 0.1)  # predictor mirrored through the origin: J < 0 everywhere
+    assert not out.converged
+    assert out.reason.startswith("inverted element: J = ")
+    assert "<= 0 in element" in out.reason
+
+
+def test_failed_solve_keeps_last_converged_steps_and_says_why():
+    """Compressing a block beyond zero length cannot converge past load factor ~1/1.2."""
+    problem = _uniaxial(1.0 - 1.2, material=COMPRESSIBLE, steps=4, max_newton_iterations=8)
+    sol = solve(problem, progress=False)
+    assert not sol.converged
+    assert sol.message.startswith("max step cuts (8) reached at load factor")
+    assert sol.steps and 0.5 <= sol.steps[-1].load_factor < 1 / 1.2
+    assert np.isfinite(sol.steps[-1].u).all()
+    assert "inverted element" in sol.message or "no convergence" in sol.message
+
+
+def test_adaptive_steps_cut_back_and_still_reach_the_load():
+    """Inflation to an inner stretch ~ 2.2 in ONE requested step needs cut-backs."""
+    region = ring_region(5.0, 10.0, 2, 4, "plane_strain")
+    problem = Problem(region, {"*": SOFT}, [Fixed("x0", (0,)), Fixed("y0", (1,))],
+                      [Pressure("inner", 0.016)], steps=1, max_newton_iterations=5)
+    sol = solve(problem, progress=False)
+    assert sol.converged, sol.message
+    assert len(sol.steps) > 1 and sol.steps[-1].load_factor == 1.0
+    la = np.sqrt(4 * sol.steps[-1].cavity_volumes_mm3["inner"] / np.pi) / 5.0
+    assert la > 2.0
+
+
+def test_rigid_rotation_is_exact_and_stress_free():
+    """Rotating one face (nothing else held) rotates the body rigidly by 60 degrees."""
+    angle = np.pi / 3
+    problem = Problem(box_region(1), {"*": SOFT},
+                      [Rotation("x0", (0, 0, 1), (0.0, 0.0, 0.0), angle)], steps=3)
+    sol = solve(problem, progress=False)
+    assert sol.converged, sol.message
+    X = sol.basis_u.doflocs
+    n = X.shape[1]
+    R = rotation_matrix(np.array([0.0, 0.0, 1.0]), angle)
+    expected = ((R - np.eye(3)) @ X)[np.arange(n) % 3, np.arange(n)]
+    assert np.abs(sol.steps[-1].u - expected).max() < 1e-9
+    assert np.abs(sol.steps[-1].p).max() < 1e-12
+    assert np.abs(sol.steps[-1].reactions["x0"]).max() < 1e-12
+
+
+def test_bending_rotation_reactions_balance():
+    """Block fixed at x0, face x1 rotated 15 degrees about y through its centre: the
+    reactions of both faces are in force and moment equilibrium (no other loads)."""
+    centre = (1.0, 0.5, 0.5)
+    problem = Problem(box_region(2), {"*": COMPRESSIBLE},
+                      [Fixed("x0", (0, 1, 2)), Rotation("x1", (0, 1, 0), centre, np.radians(15))],
+                      steps=3)
+    sol = solve(problem, progress=False)
+    assert sol.converged, sol.message
+    r0, r1 = sol.steps[-1].reactions["x0"], sol.steps[-1].reactions["x1"]
+    scale = np.abs(r1[3:]).max()
+    assert scale > 1e-4
+    assert np.allclose(r0[:3] + r1[:3], 0.0, atol=1e-9 * scale)
+    m1_origin = r1[3:] + np.cross(np.array(centre), r1[:3])
+    assert np.allclose(r0[3:] + m1_origin, 0.0, atol=1e-9 * scale)
+    assert abs(r1[4]) == pytest.approx(scale)  # the moment is about y
+
+
+@pytest.mark.skipif(not pardiso_available(), reason="pypardiso not installed")
+def test_pardiso_and_superlu_agree():
+    region = ring_region(5.0, 10.0, 2, 4, "plane_strain")
+    cons = [Fixed("x0", (0,)), Fixed("y0", (1,))]
+    sols = {}
+    for kind in ("pardiso", "superlu"):
+        sols[kind] = solve(Problem(region, {"*": SOFT}, cons, [Pressure("inner", 0.008)],
+                                   steps=2, linear_solver=kind), progress=False)
+    assert sols["pardiso"].linear_solver == "pardiso (symmetric indefinite)"
+    assert sols["superlu"].linear_solver == "superlu"
+    assert np.allclose(sols["pardiso"].steps[-1].u, sols["superlu"].steps[-1].u, atol=1e-9)
+    # an open, non-conservative pressure surface selects the unsymmetric mode
+    open_problem = Problem(region, {"*": SOFT}, [Fixed("x0", (0,))],
+                           [Pressure("outer", -0.002)], steps=2)
+    assert solve(open_problem, progress=False).linear_solver == "pardiso (unsymmetric)"

@@ -1,0 +1,58 @@
+"""Thick sphere (3D octant, tetra10) inflation against the closed form (issue 5 item 8).
+
+The default example mesh (1.25 mm) must give the inner stretch within 0.1 % of
+(stretch - 1) near 1.5 (17 kPa, close to this sphere's pressure maximum at ~19.06 kPa, where
+the stretch is most sensitive); three sizes give the observed order (> 1.5 asserted).
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import tomllib
+from pathlib import Path
+
+import pytest
+
+import fea
+from fea.benchmark import observed_order
+from fea.case import parse_case
+from fea.run import run_case
+
+EXAMPLE = Path(fea.__file__).parent / "examples" / "thick_sphere.toml"
+
+
+@pytest.fixture(scope="module")
+def study():
+    base = tomllib.loads(EXAMPLE.read_text())
+    runs = {}
+    for size in (2.0, 1.5, base["mesh"]["size_mm"]):
+        data = copy.deepcopy(base)
+        data["mesh"]["size_mm"] = size
+        runs[size] = run_case(parse_case(data), None, progress=False)
+    return base, runs
+
+
+def test_default_mesh_within_one_permille(study):
+    base, runs = study
+    r = runs[base["mesh"]["size_mm"]]
+    assert r["converged"], r["message"]
+    err = r["error_vs_closed_form"]
+    assert err["closed_form"] == pytest.approx(1.5, abs=1e-3)
+    assert err["rel_error_of_stretch_minus_1"] < 1e-3
+    last = r["steps"][-1]
+    assert last["pressure_kpa"] == pytest.approx(17.0, rel=1e-12)
+    # octant: the z0 support carries the z resultant of p on the deformed inner octant,
+    # p * pi a^2 / 4
+    pz = last["pressure_kpa"] / 1000.0 * math.pi * last["inner_radius_mm"] ** 2 / 4
+    assert -last["reactions"]["z0"][2] == pytest.approx(pz, rel=2e-3)
+
+
+def test_convergence_order(study):
+    _, runs = study
+    measure = math.pi * (1000 - 125) / 6
+    sizes = sorted(runs, reverse=True)
+    h = [(measure / runs[s]["elements"]) ** (1 / 3) for s in sizes]
+    errors = [runs[s]["error_vs_closed_form"]["abs_error"] for s in sizes]
+    assert errors[0] > errors[-1]
+    assert observed_order(h, errors) > 1.5

@@ -1,0 +1,154 @@
+"""Fault scenarios against the real simulator over a real pty, through the whole host.
+
+Each asserts that nothing but the injected loss is lost (the simulator logs the device
+sequence numbers every fault cost; the host's gap events must name exactly those), that
+gaps are flagged as events, and that the valves vent within the watchdog time.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+
+import pytest
+
+from hardware.host import CommandRefusedError, Rig
+from hardware.protocol import wire
+from hardware.protocol.messages import SetPressure
+from hardware.protocols import PlanParameters
+from hardware.protocols.runner import run_protocol
+from tests.hardware.host_sim import events, gap_seqs, sample_seqs, simulator_process
+
+QUICK = PlanParameters(max_kpa=20, step_kpa=10, dwell_s=0.4)
+#: watchdog timeout (500 ms) + two 1 ms control ticks of the firmware: what the device reports
+VENT_BOUND_MS = 502.0
+#: Measured on the simulator's wall clock the vent can come later by the simulator thread's
+#: scheduling delay (it shares the GIL with the host under test): allow 25 ms for that.
+SCHEDULING_MARGIN_MS = 25.0
+HEARTBEAT_PERIOD_MS = 100.0
+
+
+def _run(tmp_path, server, params=QUICK, **kw):
+    return run_protocol("single-sweep", None, tmp_path / "runs.db", params,
+                        port_file=tmp_path / "port.txt", progress=False, **kw)
+
+
+def _received_span(db, run_id):
+    seqs = sample_seqs(db, run_id)
+    return seqs[0], seqs[-1]
+
+
+def _injected_in(sim, lo, hi):
+    return {s for s in sim.lost_seqs() if lo < s < hi}
+
+
+def test_corrupt_and_drop_lose_exactly_the_injected_frames(tmp_path):
+    with simulator_process(tmp_path, "corrupt=0.01,drop=0.01", seed=3) as sim:
+        res = _run(tmp_path, sim)
+    sim.stop()
+    assert res["exit_status"] == "success"
+    db = tmp_path / "runs.db"
+    lo, hi = _received_span(db, res["run_id"])
+    injected = _injected_in(sim, lo, hi)
+    assert len(injected) >= 5  # the scenario really injected something
+    assert gap_seqs(db, res["run_id"]) == injected
+    # every frame that arrived intact is a recorded sample or a non-sample frame
+    seqs = sample_seqs(db, res["run_id"])
+    assert not set(seqs) & injected
+    assert len(seqs) == len(set(seqs))
+    assert res["link"]["decoder_errors"] >= sim.count("corrupt") - 2
+
+
+def test_disconnect_reconnects_and_loses_only_the_outage(tmp_path):
+    with simulator_process(tmp_path, "disconnect=0.3@0.8s", seed=4) as sim:
+        res = _run(tmp_path, sim)
+    sim.stop()
+    db = tmp_path / "runs.db"
+    run_id = res["run_id"]
+    assert res["exit_status"] == "success"
+    assert res["link"]["reconnects"] == 1
+    assert events(db, run_id, "disconnect") and events(db, run_id, "reconnect")
+    outage = next(e for e in sim.events if e["kind"] == "disconnect")["lost_seqs"]
+    lost = gap_seqs(db, run_id)
+    ((a, b, _),) = [g for g in events(db, run_id, "gap")]
+    # the one gap starts with the outage; it may extend past it by the frames the device
+    # sent after re-opening the pty and before the host re-opened it (not logged as injected)
+    assert a == outage[0] and set(outage) <= lost
+    assert b - outage[-1] < 0.25 * 200  # host back within 250 ms of the re-open (200 Hz)
+    # the point interrupted by the outage was held again in full
+    assert any("restart" in json.loads(d) for *_, d in events(db, run_id, "note"))
+    assert len(events(db, run_id, "point_done")) == res["points_total"]
+
+
+def test_stall_holds_bytes_device_vents_and_point_is_repeated(tmp_path):
+    with simulator_process(tmp_path, "stall=0.8@0.9s", seed=5) as sim:
+        res = _run(tmp_path, sim, PlanParameters(max_kpa=20, step_kpa=10, dwell_s=0.6))
+    db = tmp_path / "runs.db"
+    run_id = res["run_id"]
+    assert res["exit_status"] == "success"
+    assert gap_seqs(db, run_id) == set()  # a stall delays, it does not lose
+    faults = [json.loads(d) for *_, d in events(db, run_id, "fault")]
+    lost = [f for f in faults if f["code"] == wire.FAULT_HEARTBEAT_LOST]
+    assert len(lost) == 1
+    assert 500.0 <= lost[0]["value"] <= VENT_BOUND_MS + SCHEDULING_MARGIN_MS
+
+
+def test_heartbeat_loss_vents_within_500_ms(tmp_path):
+    """The device reports, in FAULT(HEARTBEAT_LOST).value, the ms since the last host frame
+    at the moment it vented; SAMPLE's valve bits show the vents open right after."""
+    with simulator_process(tmp_path), \
+            Rig(port_file=tmp_path / "port.txt", restore_setpoint=False) as rig:
+        rig.set_pressure((15.0, 0.0, 0.0))
+        time.sleep(0.4)
+        assert rig.last_sample.valve_bits >> wire.VALVE_VENT_BIT & 0x01 == 0  # inflating
+        rig.pause_heartbeat()
+        time.sleep(0.8)
+        (fault,) = [f for f in rig.faults if f.code == wire.FAULT_HEARTBEAT_LOST]
+        since_last_frame_ms = fault.value
+        assert 500.0 <= since_last_frame_ms <= VENT_BOUND_MS + SCHEDULING_MARGIN_MS
+        # heartbeats count as lost from the first one that did not come
+        assert since_last_frame_ms - HEARTBEAT_PERIOD_MS <= 500.0
+        sample = rig.last_sample
+        assert sample.valve_bits >> wire.VALVE_VENT_BIT & 0x07 == 0x07  # all vents open
+        assert sample.status_bits & wire.STATUS_HEARTBEAT_LOST
+        assert max(sample.pressure_kpa) < 5.0  # and the pressure is gone
+        rig.pause_heartbeat(False)
+
+
+def test_failed_sensor_is_an_event_and_loses_no_samples(tmp_path):
+    with simulator_process(tmp_path, "sensor=distance@0.3s") as sim:
+        res = _run(tmp_path, sim, PlanParameters(max_kpa=10, step_kpa=10, dwell_s=0.8))
+    sim.stop()
+    db = tmp_path / "runs.db"
+    run_id = res["run_id"]
+    assert res["exit_status"] == "success"
+    assert gap_seqs(db, run_id) == set() == sim.lost_seqs()
+    faults = [json.loads(d) for *_, d in events(db, run_id, "fault")]
+    assert {"code": wire.FAULT_SENSOR_FAILED, "channel": wire.SENSOR_DISTANCE} in [
+        {"code": f["code"], "channel": f["channel"]} for f in faults]
+    import sqlite3
+
+    with sqlite3.connect(db) as c:
+        late = c.execute("SELECT distance_mm, length_mm, alpha_deg, status_bits FROM samples "
+                         "WHERE run_id=? ORDER BY rowid DESC LIMIT 20", (run_id,)).fetchall()
+    # NaN distance is stored as NULL; the pose from the IMU keeps coming
+    assert all(d is None and length is None and a is not None and s & wire.STATUS_DISTANCE_FAILED
+               for d, length, a, s in late)
+
+
+def test_over_pressure_refused_by_host_clamped_and_latched_by_firmware(tmp_path):
+    with simulator_process(tmp_path, "stuck=0@1.0s", extra=["--max-kpa", "30"]), \
+            Rig(port_file=tmp_path / "port.txt", max_kpa=25) as rig:
+        with pytest.raises(ValueError, match="channel 0 = 26 kPa is not allowed: 0 to 25"):
+            rig.set_pressure((26, 0, 0))
+        # a raw frame bypassing the host check: the firmware clamps to its own 30 kPa
+        ack = rig.command(SetPressure((80.0, 0.0, 0.0)))
+        assert ack.clamped
+        time.sleep(0.7)
+        assert max(rig.last_sample.pressure_kpa) <= 30.0 + 1.0  # noise of the sensor
+        time.sleep(0.8)  # valve 0 sticks open at 1.0 s: over-pressure latches
+        faults = [f.code for f in rig.faults]
+        assert wire.FAULT_OVER_PRESSURE in faults
+        with pytest.raises(CommandRefusedError, match="FAULT_LATCHED"):
+            rig.set_pressure((5.0, 0.0, 0.0))
+        assert rig.last_sample.status_bits & wire.STATUS_FAULT_LATCHED

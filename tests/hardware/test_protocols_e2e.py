@@ -1,0 +1,134 @@
+"""Every protocol end to end: simulator on a real pty -> host -> run database.
+
+The measured pose is checked against the simulator's truth (the model's response at the
+recorded pressures), which tests the IMU processing chain; resume and signal handling are
+tested with the host as a real subprocess.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import signal
+import sqlite3
+import subprocess
+import sys
+import time
+
+import pytest
+
+from hardware.protocols import PlanParameters, build_plan
+from hardware.protocols.runner import run_protocol
+from hardware.recorder import RunDatabase
+from hardware.simulator.response import ModelResponse
+from tests.hardware.host_sim import events, gap_seqs, simulator, simulator_process
+
+CASES = {
+    "single-sweep": PlanParameters(max_kpa=20, step_kpa=10, dwell_s=0.4, groups=(2,)),
+    "double-sweep": PlanParameters(max_kpa=20, step_kpa=10, dwell_s=0.4),
+    "hold-sweep": PlanParameters(max_kpa=20, step_kpa=20, dwell_s=0.4, hold_kpa=(10, 20)),
+    "step": PlanParameters(max_kpa=20, dwell_s=0.5, groups=(1, 3)),
+    "blocked-force": PlanParameters(max_kpa=20, step_kpa=10, dwell_s=0.4, base_kpa=10,
+                                    group_sets=((1,), (1, 2, 3))),
+}
+
+
+@pytest.fixture(scope="module")
+def served(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("sim")
+    with simulator_process(tmp, seed=7) as sim:
+        yield sim, tmp
+
+
+@pytest.mark.parametrize("protocol", list(CASES))
+def test_protocol_runs_into_the_database(served, protocol):
+    server, tmp = served
+    db = tmp / f"{protocol}.db"
+    params = CASES[protocol]
+    res = run_protocol(protocol, None, db, params, port_file=tmp / "port.txt",
+                       progress=False, note=f"test {protocol}")
+    plan = build_plan(protocol, params)
+    assert res["exit_status"] == "success", res["detail"]
+    assert res["points_done"] == len(plan) and res["gaps"] == 0
+    with RunDatabase(db) as d:
+        meta = d.run(res["run_id"])
+        assert meta["protocol"] == protocol and meta["note"] == f"test {protocol}"
+        assert meta["firmware_version"].startswith("pasoro-fw")
+        assert meta["protocol_version"] == 1
+        assert PlanParameters.from_dict(meta["parameters"]) == params
+        assert meta["calibration"]["version"] == 1
+        assert meta["rig_config"]["host_max_kpa"] == params.max_kpa
+    response = ModelResponse()
+    for point, summary in zip(plan, res["points"], strict=True):
+        assert summary["point"] == point.index and summary["n"] >= 10
+        measured = (summary["p1_kpa"], summary["p2_kpa"], summary["p3_kpa"])
+        # settled to the set-point (sensor noise 0.1 kPa, valve lag, 100 kPa/s slew)
+        assert measured == pytest.approx(point.targets_kpa, abs=1.5)
+        truth = math.degrees(response.evaluate(measured).alpha_rad)
+        # uncalibrated accelerometer bias (<= 0.05 m/s^2 -> 0.3 deg) + filter lag
+        assert summary["alpha_deg"] == pytest.approx(truth, abs=1.5)
+
+
+def _host(args, tmp):
+    env = dict(os.environ, PYTHONUNBUFFERED="1")
+    return subprocess.Popen([sys.executable, "-m", "validation.cli", "rig", "run", *args,
+                             "--port-file", str(tmp / "port.txt"), "--json"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+
+
+def _wait_points(db, n, timeout_s=20.0):
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        if db.exists():
+            with sqlite3.connect(db) as c:
+                try:
+                    k = c.execute("SELECT COUNT(*) FROM events WHERE kind='point_done'")
+                    if k.fetchone()[0] >= n:
+                        return
+                except sqlite3.OperationalError:
+                    pass
+        time.sleep(0.05)
+    raise AssertionError(f"{n} points not done within {timeout_s} s")
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_signal_aborts_vents_and_resume_completes_the_run(tmp_path, sig):
+    with simulator(tmp_path, seed=8) as server:
+        _signal_then_resume(server, tmp_path, sig)
+
+
+def _signal_then_resume(server, tmp, sig):
+    db = tmp / f"resume-{sig.name}.db"
+    args = ["single-sweep", "--db", str(db), "--max-kpa", "20", "--step-kpa", "5",
+            "--dwell-s", "0.3", "--no-progress"]
+    proc = _host(args, tmp)
+    _wait_points(db, 2)
+    hal = server.hal
+    n_log = len(hal.vent_log)
+    t_signal_us = server.clock.now_us()
+    proc.send_signal(sig)
+    out, err = proc.communicate(timeout=30)
+    assert proc.returncode == 130, err
+    result = json.loads(out)
+    assert result["exit_status"] == "abort"
+    vented = {ch for t, ch, opened in hal.vent_log[n_log:] if opened and t >= t_signal_us}
+    first_vent_us = min(t for t, ch, opened in hal.vent_log[n_log:] if opened)
+    assert vented == {0, 1, 2} or all(c.vent_open for c in hal.channels)
+    # the host vented, not the 500 ms watchdog
+    assert (first_vent_us - t_signal_us) / 1000 < 400
+    run_id = result["run_id"]
+    with RunDatabase(db) as d:
+        done_before = d.completed_points(run_id)
+        assert d.run(run_id)["exit_status"] == "abort"
+    assert 2 <= len(done_before) < 6
+
+    proc = _host(["--db", str(db), "--resume", str(run_id), "--no-progress"], tmp)
+    out, err = proc.communicate(timeout=60)
+    assert proc.returncode == 0, err
+    result = json.loads(out)
+    assert result["exit_status"] == "success" and result["points_done"] == 6
+    done = [json.loads(d)["point"] for *_, d in events(db, run_id, "point_done")]
+    assert sorted(done) == list(range(6))  # every point once: none repeated, none missing
+    assert len(events(db, run_id, "resume")) == 1
+    assert gap_seqs(db, run_id) == set() or result["gaps"] >= 1  # a resumed run may gap
