@@ -16,8 +16,9 @@ or ``pasoro fea bench``.
 
 Also :func:`convergence_study` / :func:`observed_order` (the tests use them at coarse sizes).
 Wall times include meshing and problem setup (gmsh for pasoro, numpy for FElupe), not result
-files; each code is warmed up once (imports) before it is timed, and each cylinder level is
-timed three times, keeping the fastest (the 2-core machine may be shared).
+files; each code is warmed up once (imports) before it is timed, and the two picked cylinder
+runs are timed 7 times, alternating the codes so both see the same machine load (the 2-core
+machine may be shared); the table shows the fastest, the JSON also the medians.
 """
 
 from __future__ import annotations
@@ -202,6 +203,7 @@ def felupe_cylinder(n_radial: int, n_theta: int, steps: int = 5) -> dict:
     return {
         "code": "felupe",
         "mesh": f"quad9 {n_radial} x {n_theta}",
+        "level": [n_radial, n_theta],
         "dofs": int(sum(f.values.size for f in field.fields)),
         "newton_iterations": int(sum(iterations)),
         "wall_s": wall,
@@ -212,28 +214,34 @@ def felupe_cylinder(n_radial: int, n_theta: int, steps: int = 5) -> dict:
     }
 
 
-def best_of(run: Callable[[], dict], repeats: int) -> dict:
-    """The run with the smallest wall time of ``repeats`` (the machine is shared: noise)."""
-    results = [run() for _ in range(max(1, repeats))]
-    best = min(results, key=lambda r: r["wall_s"])
-    return {**best, "wall_s_all": [r["wall_s"] for r in results]}
-
-
-def refine_until(
-    run: Callable[[Any], dict], levels: list, target: float, progress, repeats: int = 3
-) -> list:
-    """Run ``levels`` in order until a run's error is <= target; all runs, last = the pick.
-
-    Each level is timed ``repeats`` times and the fastest kept."""
+def refine_until(run: Callable[[Any], dict], levels: list, target: float, progress) -> list:
+    """Run ``levels`` in order until a run's error is <= target; all runs, last = the pick."""
     runs = []
     for level in levels:
-        result = best_of(lambda level=level: run(level), repeats)
+        result = run(level)
         runs.append(result)
         progress(f"{result['code']}: {result['dofs']} dofs, error {result['error']:.2e}, "
                  f"{result['wall_s']:.2f} s")
         if result["error"] <= target:
             break
     return runs
+
+
+def interleaved_wall_times(
+    runs: dict[str, Callable[[], dict]], repeats: int
+) -> dict[str, dict[str, float]]:
+    """Time each code ``repeats`` times, alternating them, so both see the same machine load.
+
+    Returns per code the minimum and the median wall time (s) and all samples.
+    """
+    samples: dict[str, list[float]] = {name: [] for name in runs}
+    for _ in range(repeats):
+        for name, run in runs.items():
+            samples[name].append(run()["wall_s"])
+    return {
+        name: {"min_s": min(v), "median_s": float(np.median(v)), "all_s": v}
+        for name, v in samples.items()
+    }
 
 
 def observed_order(h: list[float], errors: list[float]) -> float:
@@ -279,7 +287,9 @@ def sphere_iteration_timing(size_mm: float, steps: int = 5) -> dict:
 
 def format_table(result: dict) -> str:
     """Plain-text table of the benchmark result."""
-    lines = ["(a) plane-strain thick cylinder, 9.53 kPa, target inner-stretch error <= 1e-5",
+    target = result["cylinder"]["target_error"]
+    lines = [f"(a) plane-strain thick cylinder, 9.53 kPa, target inner-stretch error <= {target:g}"
+             + (" (--quick)" if result.get("quick") else ""),
              f"{'code':8} {'DOFs':>7} {'iters':>6} {'wall s':>8} {'error':>9}  solver"]
     for name in ("pasoro", "felupe"):
         pick = result["cylinder"].get(name)
@@ -287,8 +297,16 @@ def format_table(result: dict) -> str:
             lines.append(f"{name:8} {pick['dofs']:7d} {pick['newton_iterations']:6d} "
                          f"{pick['wall_s']:8.2f} {pick['error']:9.2e}  {pick['linear_solver']}")
     ratio = result["cylinder"].get("wall_ratio_pasoro_over_felupe")
-    lines.append(f"ratio pasoro/FElupe wall time: {ratio:.3f}" if ratio is not None
-                 else f"FElupe: {result['cylinder'].get('felupe_skipped')}")
+    if ratio is not None:
+        lines.append(f"ratio pasoro/FElupe wall time: {ratio:.3f} (fastest of interleaved "
+                     f"runs; medians: {result['cylinder']['wall_ratio_median']:.3f})")
+    else:
+        lines.append(f"FElupe: {result['cylinder'].get('felupe_skipped')}")
+    for study in result.get("convergence", {}).values():
+        pairs = ", ".join(f"{d} dofs {e:.2e}" for d, e in zip(study["dofs"], study["error"],
+                                                               strict=True))
+        lines.append(f"convergence {study['kind']}: {pairs}; observed order "
+                     f"{study['order']:.2f}")
     s = result["sphere"]
     lines += [
         "(b) thick sphere octant, tetra10, 17 kPa",
@@ -310,6 +328,7 @@ def run_benchmark(quick: bool = False, progress: bool = True) -> dict:
     felupe_levels = [(2, 4), (3, 6)] if quick else [(2, 4), (3, 6), (4, 8), (5, 10), (6, 12),
                                                     (8, 16), (10, 20)]
     target = 1e-3 if quick else TARGET_ERROR
+    repeats = 2 if quick else 7
     say("warm-up (imports)")
     pasoro_inflation("thick_cylinder", 2.0, CYLINDER_PRESSURE_KPA)
     cylinder: dict[str, Any] = {"target_error": target, "pressure_kpa": CYLINDER_PRESSURE_KPA}
@@ -325,15 +344,39 @@ def run_benchmark(quick: bool = False, progress: bool = True) -> dict:
         fruns = refine_until(lambda nm: felupe_cylinder(*nm), felupe_levels, target, say)
         cylinder["felupe_runs"] = fruns
         cylinder["felupe"] = fruns[-1]
-        cylinder["wall_ratio_pasoro_over_felupe"] = (
-            cylinder["pasoro"]["wall_s"] / cylinder["felupe"]["wall_s"]
+        size, level = cylinder["pasoro"]["size_mm"], fruns[-1]["level"]
+        say(f"timing the picks interleaved, {repeats} times each")
+        times = interleaved_wall_times(
+            {"pasoro": lambda: pasoro_inflation("thick_cylinder", size, CYLINDER_PRESSURE_KPA),
+             "felupe": lambda: felupe_cylinder(*level)},
+            repeats,
         )
+        cylinder["wall_times"] = times
+        for name in ("pasoro", "felupe"):
+            cylinder[name]["wall_s"] = times[name]["min_s"]
+        cylinder["wall_ratio_pasoro_over_felupe"] = (
+            times["pasoro"]["min_s"] / times["felupe"]["min_s"]
+        )
+        cylinder["wall_ratio_median"] = times["pasoro"]["median_s"] / times["felupe"]["median_s"]
     else:
         cylinder["felupe_skipped"] = reason
         say(reason)
+    say("convergence studies")
+    convergence = {
+        "thick_cylinder": convergence_study(
+            "thick_cylinder", [2.0, 1.4] if quick else [2.0, 1.4, 1.0, 0.7],
+            CYLINDER_PRESSURE_KPA),
+        "thick_sphere": convergence_study(
+            "thick_sphere", [2.0, 1.5] if quick else [2.0, 1.5, 1.25, 1.0],
+            SPHERE_PRESSURE_KPA),
+    }
+    for study in convergence.values():
+        study.pop("runs")
+        say(f"{study['kind']}: observed order {study['order']:.2f}")
     say("sphere timing")
     sphere = sphere_iteration_timing(1.5 if quick else 0.65)
-    result = {"quick": quick, "cylinder": cylinder, "sphere": sphere}
+    result = {"quick": quick, "cylinder": cylinder, "convergence": convergence,
+              "sphere": sphere}
     result["table"] = format_table(result)
     return result
 

@@ -15,7 +15,10 @@ symmetry planes); it is tested numerically on the first loaded tangent.
 
 from __future__ import annotations
 
+import glob
 import os
+import sys
+import time
 
 import numpy as np
 import scipy.sparse as sp
@@ -23,33 +26,132 @@ import scipy.sparse.linalg as spla
 
 
 class SparsePattern:
-    """CSR structure of the union of COO entries, with the entry -> CSR-position map.
+    """CSR structure of the union of element blocks, with the entry -> CSR-position map.
 
-    Build once from the (rows, cols) of all element contributions; afterwards
-    ``csr_data(values)`` sums the values (same order as the COO entries) into CSR data with
-    one ``bincount`` instead of a sort per iteration.
+    Unknowns are grouped in "nodes" with contiguous dofs (a P2 node has ``dim`` displacement
+    dofs, a pressure dof or the volume-control pressure one). Each block of element matrices
+    couples row nodes ``(e, ra)`` of block size ``bs_r`` with column nodes ``(e, cb)`` of block
+    size ``bs_c``; its values are laid out ``(e, ra, bs_r, cb, bs_c)``. The structure is found
+    on node pairs (``np.unique`` on ~10x fewer keys than dof pairs), and the CSR position of
+    every value is arithmetic. ``csr_data(values)`` then sums the values (a list, one array per
+    block, in order) into CSR data with one ``bincount`` per iteration.
+
+    Symmetric storage (``enable_symmetric``, once the tangent is known to be symmetric): only
+    what the upper triangle needs is summed, about half of the values: blocks of kind "sym"
+    (symmetric element matrices on one node list) contribute their local upper triangles,
+    "upper" blocks everything, "lower" blocks nothing (pass None), "general" blocks the entries
+    on or above the diagonal; the lower triangle is then mirrored, so the full matrix stays
+    available.
     """
 
-    def __init__(self, rows: np.ndarray, cols: np.ndarray, n: int) -> None:
-        # scipy's C++ COO -> CSR conversion finds the structure; the position of every COO
-        # entry is then a search of its (row, col) key among the sorted CSR keys (faster than
-        # np.unique(return_inverse) on 10^7 entries).
-        rows = rows.astype(np.int64, copy=False)
-        cols = cols.astype(np.int64, copy=False)
-        ones = np.ones(rows.size, dtype=np.int8)
-        structure = sp.csr_matrix((ones, (rows, cols)), shape=(n, n))
-        structure.sum_duplicates()
-        structure.sort_indices()
+    def __init__(
+        self,
+        blocks: list[tuple[np.ndarray, int, np.ndarray, int]],
+        node_start: np.ndarray,
+        node_size: np.ndarray,
+        kinds: list[str] | None = None,
+    ) -> None:
+        self.kinds = kinds or ["general"] * len(blocks)
+        self.shapes = [(rn.shape[0], rn.shape[1] * bs_r, cn.shape[1] * bs_c)
+                       for rn, bs_r, cn, bs_c in blocks]
+        self.symmetric = False
+        nn = node_size.size
+        n = int(node_start[-1] + node_size[-1])
+        keys = []
+        for rn, _, cn, _ in blocks:
+            keys.append((rn[:, :, None].astype(np.int64) * nn + cn[:, None, :]).ravel())
+        unique, inverse = np.unique(np.concatenate(keys), return_inverse=True)
+        pr, pc = unique // nn, unique % nn
+        width = node_size[pc]  # dof columns each node pair contributes to a row
+        ends = np.cumsum(width)
+        row_len = np.bincount(pr, weights=width, minlength=nn).astype(np.int64)
+        first_end = np.concatenate(([0], np.cumsum(row_len)))[pr]  # cum width before row pr
+        offset = ends - width - first_end  # column offset of the pair inside its node row
+        node_row0 = np.concatenate(([0], np.cumsum(node_size * row_len)))[:-1]
+        base = node_row0[pr] + offset
         self.n = n
-        self.indptr = structure.indptr.astype(np.int64)
-        self.col = structure.indices.astype(np.int32)
+        self.nnz = int(np.sum(node_size * row_len))
+        # CSR structure
+        indptr = np.zeros(n + 1, dtype=np.int64)
+        for c in range(int(node_size.max())):
+            has = node_size > c
+            indptr[node_start[has] + c + 1] = row_len[has]
+        self.indptr = np.cumsum(indptr)
+        col = np.empty(self.nnz, dtype=np.int32)
+        for bs_r in np.unique(node_size[pr]):
+            for bs_c in np.unique(width):
+                sel = np.flatnonzero((node_size[pr] == bs_r) & (width == bs_c))
+                L = row_len[pr[sel]]
+                for c in range(bs_r):
+                    for d in range(bs_c):
+                        col[base[sel] + c * L + d] = node_start[pc[sel]] + d
+        self.col = col
         self.row = np.repeat(np.arange(n, dtype=np.int64), np.diff(self.indptr))
-        self.nnz = self.col.size
-        keys = self.row * n + self.col
-        self.position = np.searchsorted(keys, rows * n + cols)
+        # value positions, block by block, in the (e, ra, bs_r, cb, bs_c) layout
+        positions = []
+        at = 0
+        for (rn, bs_r, cn, bs_c), k in zip(blocks, keys, strict=True):
+            inv = inverse[at : at + k.size].reshape(rn.shape[0], rn.shape[1], cn.shape[1])
+            at += k.size
+            L = row_len[rn][:, :, None, None, None]
+            pos = (base[inv][:, :, None, :, None]
+                   + np.arange(bs_r)[None, None, :, None, None] * L
+                   + np.arange(bs_c)[None, None, None, None, :])
+            positions.append(pos.ravel())
+        self.position = np.concatenate(positions)
 
-    def csr_data(self, values: np.ndarray) -> np.ndarray:
-        return np.bincount(self.position, weights=values, minlength=self.nnz)
+    def csr_data(self, values: list[np.ndarray | None]) -> np.ndarray:
+        """CSR data from the per-block values (full, or symmetric storage once enabled)."""
+        if not self.symmetric:
+            return np.bincount(self.position, weights=np.concatenate(
+                [v.ravel() for v in values]), minlength=self.nnz)
+        kept = []
+        for v, (how, sel), (ne, _, _) in zip(values, self._select, self.shapes, strict=True):
+            if how == "cols":
+                kept.append(v.reshape(ne, -1)[:, sel].ravel())
+            elif how == "mask":
+                kept.append(v.ravel()[sel])
+            elif how == "all":
+                kept.append(v.ravel())
+        data = np.bincount(self._upper_position, weights=np.concatenate(kept),
+                           minlength=self.nnz)
+        data[self._lower] = data[self._transpose[self._lower]]
+        return data
+
+    def enable_symmetric(self) -> None:
+        """Switch ``csr_data`` to symmetric storage (the pattern is structurally symmetric)."""
+        n = self.n
+        keys = self.row * n + self.col
+        transpose = np.searchsorted(keys, self.col.astype(np.int64) * n + self.row)
+        if not np.array_equal(keys[transpose], self.col.astype(np.int64) * n + self.row):
+            raise RuntimeError("sparse pattern is not structurally symmetric")
+        self._transpose = transpose
+        self._lower = np.flatnonzero(self.row > self.col)
+        upper, select = [], []
+        at = 0
+        for kind, (ne, nr, nc) in zip(self.kinds, self.shapes, strict=True):
+            pos = self.position[at : at + ne * nr * nc].reshape(ne, nr * nc)
+            at += ne * nr * nc
+            if kind == "sym":
+                sel = np.flatnonzero(np.triu(np.ones((nr, nc), dtype=bool)).ravel())
+                p = pos[:, sel].ravel()
+                p = np.where(self.row[p] <= self.col[p], p, transpose[p])
+                select.append(("cols", sel))
+            elif kind == "upper":
+                p = pos.ravel()
+                select.append(("all", None))
+            elif kind == "lower":
+                p = pos[:0].ravel()
+                select.append(("skip", None))
+            else:
+                flat = pos.ravel()
+                mask = self.row[flat] <= self.col[flat]
+                p = flat[mask]
+                select.append(("mask", mask))
+            upper.append(p)
+        self._upper_position = np.concatenate(upper)
+        self._select = select
+        self.symmetric = True
 
     def block(self, row_map: np.ndarray, col_map: np.ndarray, upper: bool = False) -> SubPattern:
         """Sub-matrix of rows/cols with ``map >= 0`` (map = new index, -1 = dropped)."""
@@ -81,9 +183,14 @@ class SubPattern:
 def pardiso_available() -> bool:
     """True if pypardiso imports and finds MKL.
 
-    pypardiso searches the whole environment for ``mkl_rt`` on every new solver (~0.3 s);
-    the path its module-level solver found is reused through PYPARDISO_MKL_RT.
+    pypardiso searches the whole environment tree for ``mkl_rt`` on every new solver (0.2 to
+    0.5 s, also at import); pointing PYPARDISO_MKL_RT at ``<prefix>/lib/libmkl_rt.so*`` (where
+    the MKL wheel puts it) when it is there skips that search.
     """
+    if "PYPARDISO_MKL_RT" not in os.environ:
+        found = sorted(glob.glob(os.path.join(sys.prefix, "lib", "libmkl_rt.so*")), key=len)
+        if found:
+            os.environ["PYPARDISO_MKL_RT"] = found[0]
     try:
         import pypardiso
     except (ImportError, OSError):
@@ -106,17 +213,21 @@ class DirectSolver:
         self.symmetric = symmetric
         self._analysed = False
         self._lu = None
+        self.analysis_s = 0.0  # time of the one-off symbolic analysis (pardiso phase 11)
         if kind == "pardiso":
             from pypardiso import PyPardisoSolver
 
             self._pardiso = PyPardisoSolver(mtype=-2 if symmetric else 11)
             p = self._pardiso
-            # Measured on a 29k-DOF P2/P1 sphere (2 cores): nested dissection without
-            # scaling/matching and two-level factorization was fastest (0.51 s vs 0.69 s for
-            # the defaults) at the same residual (1e-13).
+            # Measured on 29k/42k-DOF P2/P1 sphere tangents (2 cores): METIS nested dissection
+            # without scaling/matching and with two-level factorization was fastest (0.51 s vs
+            # 0.69 s for the defaults at 29k) at the same residual (1e-13); parallel METIS, AMD,
+            # 1x1 pivoting and classic factorization were slower, single precision failed.
+            # Iterative refinement only when pivots were perturbed (a fixed 2 steps made the
+            # solve phase 4x slower).
             p.set_iparm(1, 1)  # user-set iparm
             p.set_iparm(2, 2)  # METIS nested dissection ordering
-            p.set_iparm(8, 2)  # max iterative refinement steps
+            p.set_iparm(8, 0)  # iterative refinement: automatic (2 steps if perturbed)
             p.set_iparm(10, 8 if symmetric else 13)  # pivot perturbation 1e-8 / 1e-13
             p.set_iparm(11, 0)  # no scaling
             p.set_iparm(13, 0)  # no weighted matching
@@ -141,7 +252,9 @@ class DirectSolver:
             return
         self._A = A
         if not self._analysed:
+            t0 = time.perf_counter()
             self._call(11, np.zeros(A.shape[0]))
+            self.analysis_s += time.perf_counter() - t0
             self._analysed = True
         self._call(22, np.zeros(A.shape[0]))
 

@@ -31,7 +31,7 @@ from __future__ import annotations
 import sys
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -54,14 +54,21 @@ class Timings:
     residual_s: float = 0.0
     linear_solve_s: float = 0.0
     setup_s: float = 0.0
-    per_iteration: list[dict[str, float]] = field(default_factory=list)
+    linear_analysis_s: float = 0.0
+    factorizations: int = 0
 
     def as_dict(self) -> dict[str, float]:
+        """Wall times of the whole solve (s). assembly_s: residual + tangent evaluations;
+        residual_s: residual-only evaluations (line search); linear_solve_s: numerical
+        factorizations and solves; linear_analysis_s: the one-off symbolic analysis (not in
+        linear_solve_s); setup_s: bases, pattern, constraints."""
         return {
             "setup_s": self.setup_s,
             "assembly_s": self.assembly_s,
             "residual_s": self.residual_s,
             "linear_solve_s": self.linear_solve_s,
+            "linear_analysis_s": self.linear_analysis_s,
+            "factorizations": float(self.factorizations),
         }
 
 
@@ -111,14 +118,20 @@ class NewtonSolver:
             self.ff = s.pattern.block(s.free_map, s.free_map, upper=symmetric and
                                       self.kind == "pardiso")
             self.solver = DirectSolver(self.kind, symmetric)
+            if symmetric:
+                s.pattern.enable_symmetric()  # later tangents: ~half the values summed
         return self.solver
 
     def _linear_solve(self, data: np.ndarray, rhs: np.ndarray) -> np.ndarray:
         t0 = time.perf_counter()
         solver = self._solver_for(data)
+        before = solver.analysis_s
         solver.factorize(self.ff.matrix(data))
         dx = solver.solve(rhs)
-        self.timings.linear_solve_s += time.perf_counter() - t0
+        analysis = solver.analysis_s - before
+        self.timings.linear_analysis_s += analysis
+        self.timings.linear_solve_s += time.perf_counter() - t0 - analysis
+        self.timings.factorizations += 1
         return dx
 
     # -- scaled residual -------------------------------------------------------------------
@@ -172,7 +185,9 @@ class NewtonSolver:
             dx = np.zeros(s.n)
             dx[s.free_dofs] = dxf
             dx[self.con] = dc
-            trial, trial_ev, reason = self._line_search(x, dx, t, merit)
+            # skip the tangent of a trial that the quadratic rate predicts to be converged
+            likely_done = 10.0 * merit < p.tolerance
+            trial, trial_ev, reason = self._line_search(x, dx, t, merit, not likely_done)
             if trial is None:
                 return StepOutcome(False, x, ev, it, norms, reason)
             x, ev = trial, trial_ev
@@ -194,7 +209,7 @@ class NewtonSolver:
         )
 
     def _line_search(
-        self, x: np.ndarray, dx: np.ndarray, t: float, merit: float
+        self, x: np.ndarray, dx: np.ndarray, t: float, merit: float, tangent: bool
     ) -> tuple[np.ndarray | None, Evaluation | None, str]:
         """Backtracking on the merit; returns (x, evaluation, failure reason)."""
         alpha = 1.0
@@ -202,7 +217,7 @@ class NewtonSolver:
         inverted = None
         for k in range(LINE_SEARCH_CUTS + 1):
             trial = x + alpha * dx
-            ev = self._evaluate(trial, t, tangent=(k == 0))
+            ev = self._evaluate(trial, t, tangent=tangent and k == 0)
             if ev.min_det_f > 0 and np.isfinite(ev.residual).all():
                 m, _ = self._norms(ev, trial, t)
                 if k == 0 and (m < merit or merit == 0.0):
@@ -216,8 +231,6 @@ class NewtonSolver:
             alpha *= 0.5
         if best is not None and (best[0] < merit or inverted is None):
             m, trial, ev = best
-            if ev.data is None:
-                ev = self._evaluate(trial, t, True)
             return trial, ev, ""
         if inverted is not None:
             return None, None, self._inverted(inverted)

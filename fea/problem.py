@@ -9,12 +9,14 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
-import skfem
 
 from fea.materials import Material
+
+if TYPE_CHECKING:  # scikit-fem is imported by the solver itself, so `import fea` stays fast
+    import skfem
 
 Analysis = Literal["3d", "plane_strain", "axisymmetric"]
 

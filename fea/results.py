@@ -193,7 +193,9 @@ def render_png(vtu_path: Path, png_path: Path, dim: int) -> Path:
     if dim == 2:
         plotter.view_xy()
     else:
-        plotter.view_isometric()
+        # from the negative octant: the symmetry planes (cut faces) show the through-wall
+        # gradient, which the outer surface alone would hide
+        plotter.view_vector((-1.0, -1.3, -0.8), viewup=(0.0, 0.0, 1.0))
     plotter.add_text("deformed (grey: undeformed edges)", font_size=10)
     plotter.screenshot(str(png_path))
     plotter.close()

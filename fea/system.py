@@ -35,8 +35,8 @@ from fea.forms import (
 )
 from fea.linear_solver import SparsePattern
 from fea.pressure import facet_basis, surface_terms
-from fea.problem import Fixed, Pressure, Problem, Rotation
-from fea.volume_control import VolumeRamp, border_entries, border_values
+from fea.problem import Fixed, Pressure, Problem, Region, Rotation
+from fea.volume_control import VolumeRamp, border_values
 
 DEFAULT_INTORDER = {2: 4, 3: 2}
 
@@ -62,6 +62,32 @@ def _elements(mesh: skfem.Mesh) -> tuple[skfem.Element, skfem.Element]:
         f"region.mesh = {type(mesh).__name__} is not allowed: MeshTet/MeshTet2 (3d) or "
         "MeshTri/MeshTri2 (plane_strain, axisymmetric)"
     )
+
+
+def _check_tags(region: Region) -> None:
+    """Facet / element indices of the region's tags are in range (ValueError names the tag)."""
+    mesh = region.mesh
+    for kind, tags, count in (("boundaries", region.boundaries, mesh.nfacets),
+                              ("subdomains", region.subdomains, mesh.nelements)):
+        for name, idx in tags.items():
+            idx = np.asarray(idx)
+            if idx.ndim != 1 or (idx.size and (not np.issubdtype(idx.dtype, np.integer)
+                                               or idx.min() < 0 or idx.max() >= count)):
+                raise ValueError(
+                    f"region.{kind}[{name!r}] is not allowed: a 1-D array of indices in "
+                    f"0..{count - 1}"
+                )
+
+
+def _check_surface(region: Region, name: str, field: str) -> None:
+    """A loaded / volume-controlled boundary: non-empty and on the mesh boundary."""
+    facets = np.asarray(region.boundaries[name])
+    if facets.size == 0:
+        raise ValueError(f"{field} = {name!r} is not allowed: the boundary has no facets")
+    if not np.isin(facets, region.mesh.boundary_facets()).all():
+        raise ValueError(
+            f"{field} = {name!r} is not allowed: some of its facets are interior facets"
+        )
 
 
 def validate(problem: Problem) -> None:
@@ -100,6 +126,7 @@ def validate(problem: Problem) -> None:
             f"linear_solver = {problem.linear_solver!r} is not allowed: 'auto', 'pardiso' or "
             "'superlu'"
         )
+    _check_tags(region)
     names = set()
     for i, load in enumerate(problem.loads):
         if not isinstance(load, Pressure):
@@ -113,6 +140,7 @@ def validate(problem: Problem) -> None:
             raise ValueError(f"loads[{i}].pressure_mpa = {load.pressure_mpa!r} is not allowed")
         if load.boundary in names:
             raise ValueError(f"loads[{i}].boundary = {load.boundary!r} is loaded twice")
+        _check_surface(region, load.boundary, f"loads[{i}].boundary")
         names.add(load.boundary)
     vc = problem.volume_control
     if vc is not None:
@@ -126,6 +154,7 @@ def validate(problem: Problem) -> None:
                 f"volume_control.boundary = {vc.boundary!r} is not allowed: it also carries a "
                 "Pressure load"
             )
+        _check_surface(region, vc.boundary, "volume_control.boundary")
     for i, c in enumerate(problem.constraints):
         if not isinstance(c, Fixed | Rotation):
             raise ValueError(f"constraints[{i}] = {c!r} is not allowed: Fixed or Rotation")
@@ -208,26 +237,33 @@ class System:
         return pd.dofs.reshape(pd.dofs.shape[0], -1)
 
     def _build_pattern(self) -> SparsePattern:
-        rows, cols = [], []
-
-        def block(r: np.ndarray, c: np.ndarray) -> None:
-            rows.append(np.repeat(r[:, :, None], c.shape[1], axis=2).ravel())
-            cols.append(np.repeat(c[:, None, :], r.shape[1], axis=1).ravel())
-
-        lu = self._local_u(self.cell)
-        block(lu, lu)
+        """Blocks of (row nodes, block size, col nodes, block size) in the values' order."""
+        d = self.dim
+        n_nodes_u = self.n_u // d
+        node_size = [np.full(n_nodes_u, d)]
         if self.mixed:
-            block(lu, self.p_dofs)
-            block(self.p_dofs, lu)
-            block(self.p_dofs, self.p_dofs)
-        for pd in self.surfaces.values():
-            lf = self._local_u(pd)
-            block(lf, lf)
+            node_size.append(np.ones(self.n_p, dtype=np.int64))
         if self.vc is not None:
-            r, c = border_entries(self._local_u(self.surfaces[self.vc.boundary]), self.n - 1)
-            rows.append(r)
-            cols.append(c)
-        return SparsePattern(np.concatenate(rows), np.concatenate(cols), self.n)
+            node_size.append(np.ones(1, dtype=np.int64))
+        node_size = np.concatenate(node_size).astype(np.int64)
+        node_start = np.concatenate(([0], np.cumsum(node_size)[:-1]))
+        un = self.cell.dofs[..., 0] // d  # (e, a) displacement nodes
+        # kinds tell the symmetric storage what each block needs (SparsePattern)
+        blocks, kinds = [(un, d, un, d)], ["sym"]
+        if self.mixed:
+            pn = self.p_dofs - self.n_u + n_nodes_u
+            blocks += [(un, d, pn, 1), (pn, 1, un, d), (pn, 1, pn, 1)]
+            kinds += ["upper", "lower", "sym"]
+        for pd in self.surfaces.values():
+            fn = pd.dofs[..., 0] // d
+            blocks.append((fn, d, fn, d))
+            kinds.append("general")  # load stiffness: symmetric only once assembled
+        if self.vc is not None:
+            fn = self.surfaces[self.vc.boundary].dofs[..., 0] // d
+            last = np.full((fn.shape[0], 1), node_size.size - 1)
+            blocks += [(fn, d, last, 1), (last, 1, fn, d), (last[:1], 1, last[:1], 1)]
+            kinds += ["upper", "lower", "sym"]
+        return SparsePattern(blocks, node_start, node_size, kinds)
 
     # -- evaluation ------------------------------------------------------------------------
     def pressures(self, load_factor: float, x: np.ndarray) -> dict[str, float]:
@@ -250,7 +286,8 @@ class System:
             return Evaluation(np.full(self.n, np.nan), None, min_det_f, worst, np.nan, {})
         _, P, A = yeoh_isochoric(F, mp.c10, mp.c20, mp.c30, tangent, kinematics=kin)
         residual = np.zeros(self.n)
-        values = []
+        values: list[np.ndarray | None] = []
+        sym = self.pattern.symmetric
         lu = self._local_u(cell)
         if self.mixed:
             p = np.einsum("em,eqm->eq", x[self.p_dofs], self.psi)
@@ -266,14 +303,14 @@ class System:
         r_u = integrate(cell, virtual_contract(cell, P))
         residual += np.bincount(lu.ravel(), r_u.ravel(), minlength=self.n)
         if tangent:
-            values.append(element_stiffness(cell, A.add(*vol_terms)).ravel())
+            values.append(element_stiffness(cell, A.add(*vol_terms)))
             if self.mixed:
                 K_up = np.einsum("eqac,eqm->eacm", virtual_contract(cell, dPdp), wpsi)
                 K_up = K_up.reshape(K_up.shape[0], -1, K_up.shape[-1])
-                values.append(K_up.ravel())
-                values.append(K_up.transpose(0, 2, 1).ravel())
+                values.append(K_up)
+                values.append(None if sym else K_up.transpose(0, 2, 1))
                 K_pp = -np.einsum("eqm,eqn,e->emn", wpsi, self.psi, self.mf.inv_bulk)
-                values.append(K_pp.ravel())
+                values.append(K_pp)
         # surfaces
         pressures = self.pressures(load_factor, x)
         f_ext = np.zeros(self.n_u)
@@ -287,13 +324,13 @@ class System:
             lf = self._local_u(pd).ravel()
             f_ext -= pressures[name] * np.bincount(lf, st.load.ravel(), minlength=self.n_u)
             if tangent:
-                values.append(pressures[name] * st.load_tangent.ravel())
+                values.append(pressures[name] * st.load_tangent)
             if is_vc:
                 vc_terms = st
         residual[: self.n_u] -= f_ext
         if self.vc is not None:
             residual[-1] = self.ramp.target(load_factor) - volumes[vc_name]
             if tangent:
-                values.append(border_values(vc_terms.load, vc_terms.volume_gradient))
-        data = self.pattern.csr_data(np.concatenate(values)) if tangent else None
+                values += border_values(vc_terms.load, None if sym else vc_terms.volume_gradient)
+        data = self.pattern.csr_data(values) if tangent else None
         return Evaluation(residual, data, min_det_f, worst, float(np.linalg.norm(f_ext)), volumes)

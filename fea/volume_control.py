@@ -44,17 +44,10 @@ class VolumeRamp:
         return self.v0_mm3 + load_factor * (self.target_mm3 - self.v0_mm3)
 
 
-def border_entries(
-    facet_dofs: np.ndarray, unknown: int
-) -> tuple[np.ndarray, np.ndarray]:
-    """COO (rows, cols) of the border: column (u dofs, P), row (P, u dofs) and (P, P)."""
-    flat = facet_dofs.reshape(-1)
-    col = np.full(flat.size, unknown)
-    rows = np.concatenate([flat, col, [unknown]])
-    cols = np.concatenate([col, flat, [unknown]])
-    return rows, cols
-
-
-def border_values(load: np.ndarray, volume_gradient: np.ndarray) -> np.ndarray:
-    """Values in the order of ``border_entries``: f_p column, -dV/du row, zero corner."""
-    return np.concatenate([load.reshape(-1), -volume_gradient.reshape(-1), [0.0]])
+def border_values(
+    load: np.ndarray, volume_gradient: np.ndarray | None
+) -> list[np.ndarray | None]:
+    """Border blocks (``fea.system`` pattern order): f_p column, -dV/du row (None: not
+    needed, symmetric storage), zero corner."""
+    row = None if volume_gradient is None else -volume_gradient.reshape(-1)
+    return [load.reshape(-1), row, np.zeros(1)]

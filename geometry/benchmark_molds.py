@@ -66,7 +66,7 @@ def molds(repeats: int = 3) -> dict:
     """Time the robot's full mold set and the outer-mold boolean against gmsh/OCC."""
     from geometry import profile
     from geometry.mold import build_for, export_mold_set
-    from geometry.mold.build import _block_dims
+    from geometry.mold.build import block_dims
     from geometry.mold.settings import MoldSettings
     from geometry.parameters import DEFAULT_GEOMETRY
 
@@ -91,7 +91,7 @@ def molds(repeats: int = 3) -> dict:
         }
     fae = DEFAULT_GEOMETRY.fae
     polygon = profile.envelope_outline(fae.fau, fae.layers)
-    hx, hy, z_lo, z_hi = _block_dims(fae.fau.outer_radius_mm, 0.0, fae.height_mm, settings)
+    hx, hy, z_lo, z_hi = block_dims(fae.fau.outer_radius_mm, 0.0, fae.height_mm, settings)
     ours = min(
         (
             _manifold_block_minus_envelope(polygon, hx, hy, z_lo, z_hi, settings.segments)

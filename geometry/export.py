@@ -47,7 +47,8 @@ def export_stl(built: BuiltModel, out_dir: str | Path, prefix: str) -> list[dict
     for name, vols in built.volumes.items():
         pts, tris = boundary_triangles(vols)
         tm = trimesh.Trimesh(pts, tris, process=True)
-        tm.fix_normals(multibody=True)
+        if tm.volume < 0:  # gmsh's oriented boundary points inwards for this volume
+            tm.invert()
         path = out / f"{prefix}_{name}.stl"
         tm.export(path, file_type="stl")
         parts.append(
@@ -60,3 +61,97 @@ def export_stl(built: BuiltModel, out_dir: str | Path, prefix: str) -> list[dict
             }
         )
     return parts
+
+
+def build_outputs(
+    params: Any,
+    what: str,
+    out_dir: str | Path,
+    size_mm: float | None = None,
+    thin_elements: int = 2,
+    preview: bool = True,
+) -> dict[str, Any]:
+    """Build one of ``fau`` / ``fae`` / ``robot``: solids, STL, tetra10 mesh, (FAU/FAE) the
+    axisymmetric triangle6 mesh, and a PNG preview, all in ``out_dir``; return the report.
+
+    ``params`` is a :class:`geometry.parameters.RobotGeometryParameters`. Volumes in mm^3,
+    areas in mm^2.
+    """
+    from geometry import mesh, profile, solids
+    from geometry.parameters import FAEParameters
+
+    size = mesh._check_size(mesh.DEFAULT_SIZE_MM if size_mm is None else size_mm)
+    if what not in ("fau", "fae", "robot"):
+        raise ValueError(f"--what = {what!r} is not allowed: one of fau, fae, robot, all")
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    fau = params.fae.fau
+    fae = FAEParameters(fau=fau, layers=1) if what == "fau" else params.fae
+    with solids.gmsh_session():
+        if what == "fau":
+            built = solids.build_fau_model(fau)
+        elif what == "fae":
+            built = solids.build_fae_model(fae)
+        else:
+            built = solids.build_robot_model(params)
+        solids.require_clear_channels(built.channel_clearance)
+        cad = {
+            "silicone_volume_mm3": solids.physical_volume_mm3(built, "silicone"),
+            "coil_volume_mm3": solids.physical_volume_mm3(built, "coil"),
+            "cavity_areas_mm2": {
+                k: solids.physical_area_mm2(built, k)
+                for k in built.surfaces if k.startswith("cavity_")
+            },
+        }
+        thin = mesh.apply_mesh_size(built, size, thin_elements)
+        report = mesh.generate(built, 3, out / f"{what}.msh")
+        parts = export_stl(built, out, what)
+        built_info = {
+            "volumes": sorted(built.volumes),
+            "surfaces": sorted(built.surfaces),
+            "cavity_volumes_mm3": built.cavity_volumes_mm3,
+            "channel_overlap_mm3": built.channel_clearance,
+        }
+    files = [report.path] + [p["path"] for p in parts]
+    axisym = None
+    if what in ("fau", "fae"):
+        with solids.gmsh_session():
+            b2 = mesh.build_axisymmetric_model(fae)
+            mesh.apply_mesh_size(b2, size, thin_elements, dim=2)
+            axisym = mesh.generate(b2, 2, out / f"{what}_axisym.msh").as_dict()
+        files.append(axisym["path"])
+    if preview:
+        files.append(render_preview_safe(parts, out / f"{what}.png"))
+    layers = fae.layers if what != "robot" else params.fae.layers
+    n_fae = 3 if what == "robot" else 1
+    interfaces = n_fae * (layers - 1)
+    pappus = n_fae * profile.silicone_volume_mm3(fau, layers)
+    return {
+        "what": what,
+        "files": files,
+        "silicone_volume_mm3": cad["silicone_volume_mm3"],
+        "silicone_volume_pappus_mm3": pappus,
+        "coil_volume_mm3": cad["coil_volume_mm3"],
+        "cavity_volume_mm3": profile.cavity_volume_mm3(fau),
+        "cavity_volumes_mm3": built_info["cavity_volumes_mm3"],
+        "cavity_areas_mm2": cad["cavity_areas_mm2"],
+        "bonding_area_mm2": profile.plane_connection_area_mm2(fau),
+        "ring_connection_area_mm2": profile.ring_connection_area_mm2(fau),
+        "bonding_area_ratio": profile.plane_connection_area_mm2(fau)
+        / profile.ring_connection_area_mm2(fau),
+        "plane_connections": interfaces,
+        "channel_overlap_mm3": built_info["channel_overlap_mm3"],
+        "mesh": {**report.as_dict(), "size_mm": size, "thin_wall_size_mm": thin},
+        "axisymmetric_mesh": axisym,
+        "parts": parts,
+    }
+
+
+def render_preview_safe(parts: list[dict[str, Any]], path: Path) -> str:
+    """Render the preview; a failing renderer is a run failure with a clear message."""
+    from geometry.preview import render_preview
+
+    try:
+        return render_preview(parts, path)
+    except Exception as exc:  # VTK raises many types; report one clear line
+        raise RuntimeError(f"preview rendering failed ({type(exc).__name__}: {exc})") from exc

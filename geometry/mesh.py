@@ -62,10 +62,20 @@ def _check_size(size_mm: float) -> float:
     return float(size_mm)
 
 
+#: Default global element size (mm) and elements around the coil wire's circumference.
+DEFAULT_SIZE_MM = 2.5
+WIRE_ELEMENTS = 5
+
+
 def apply_mesh_size(
-    built: BuiltModel, size_mm: float, thin_elements: int = 2, dim: int = 3
+    built: BuiltModel, size_mm: float = DEFAULT_SIZE_MM, thin_elements: int = 2, dim: int = 3
 ) -> float:
-    """Set global and thin-wall mesh sizes; return the size used in the thin walls (mm)."""
+    """Set global and thin-wall mesh sizes; return the size used in the thin walls (mm).
+
+    Thin walls (the expansion zones' boxes) get ``thickness / thin_elements``; curved faces
+    get ``WIRE_ELEMENTS`` elements per full circle (resolves the coil wire, no effect on the
+    large radii at the default size).
+    """
     import gmsh
 
     size = _check_size(size_mm)
@@ -90,8 +100,7 @@ def apply_mesh_size(
         fld.setAsBackgroundMesh(m)
     gmsh.option.setNumber("Mesh.MeshSizeMax", size)
     gmsh.option.setNumber("Mesh.MeshSizeMin", min(thin, built.wire_diameter_mm / 2) / 2)
-    # about 6 elements around the wire's circumference resolve the coil
-    gmsh.option.setNumber("Mesh.MeshSizeFromCurvature", 6)
+    gmsh.option.setNumber("Mesh.MeshSizeFromCurvature", WIRE_ELEMENTS)
     gmsh.option.setNumber("Mesh.MeshSizeExtendFromBoundary", 1)
     gmsh.option.setNumber("Mesh.MeshSizeFromPoints", 0)
     return thin

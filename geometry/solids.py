@@ -66,6 +66,7 @@ class BuiltModel:
         wire_diameter_mm, thin_wall_mm: smallest features, for mesh-size control.
         z_bottom_mm, z_top_mm: extent along z.
         channel_clearance: measured overlaps (mm^3) of channels with foreign cavities/coils.
+        cavity_volumes_mm3: CAD volume of each air region (cavity + inlet/channel), mm^3.
     """
 
     kind: str
@@ -77,6 +78,7 @@ class BuiltModel:
     z_bottom_mm: float = 0.0
     z_top_mm: float = 0.0
     channel_clearance: dict[str, float] = field(default_factory=dict)
+    cavity_volumes_mm3: dict[str, float] = field(default_factory=dict)
 
 
 # -- primitives --------------------------------------------------------------------------
@@ -325,6 +327,7 @@ def build_fae_model(fae: FAEParameters, kind: str = "fae") -> BuiltModel:
 
     parts = _stack(fae)
     clearance = channel_clearances_current(fae, parts)
+    air_volumes = {f"L{k}": _volume(t) for k, t in parts.air.items()}
     built = _assemble(
         kind,
         {"silicone": [parts.envelope], "coil": parts.coils},
@@ -336,6 +339,7 @@ def build_fae_model(fae: FAEParameters, kind: str = "fae") -> BuiltModel:
     built.wire_diameter_mm = fae.fau.wire_diameter_mm
     built.thin_wall_mm = fae.fau.expansion_wall_thickness_mm
     built.channel_clearance = clearance
+    built.cavity_volumes_mm3 = air_volumes
     del gmsh
     return built
 
@@ -358,6 +362,7 @@ def build_robot_model(params: RobotGeometryParameters) -> BuiltModel:
     air: dict[str, int] = {}
     zones: list[tuple[float, ...]] = []
     clearance: dict[str, float] = {}
+    air_volumes: dict[str, float] = {}
     for i, phi in sorted(params.fae_phase_angles_rad.items()):
         parts = _stack(fae, z_start=-tpl)
         for key, v in channel_clearances_current(fae, parts).items():
@@ -366,6 +371,7 @@ def build_robot_model(params: RobotGeometryParameters) -> BuiltModel:
         solids["silicone"].append(parts.envelope)
         solids["coil"] += parts.coils
         air.update({f"E{i}_L{k}": t for k, t in parts.air.items()})
+        air_volumes.update({f"E{i}_L{k}": _volume(t) for k, t in parts.air.items()})
         zones += parts.fold_zones
     solids["platform_fixed"] = [occ.addCylinder(0, 0, -tpl, 0, 0, tpl, rp)]
     solids["platform_moving"] = [occ.addCylinder(0, 0, H, 0, 0, tpl, rp)]
@@ -374,6 +380,7 @@ def build_robot_model(params: RobotGeometryParameters) -> BuiltModel:
     built.wire_diameter_mm = fau.wire_diameter_mm
     built.thin_wall_mm = fau.expansion_wall_thickness_mm
     built.channel_clearance = clearance
+    built.cavity_volumes_mm3 = air_volumes
     del gmsh
     return built
 

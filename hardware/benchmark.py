@@ -72,7 +72,11 @@ def stop_simulator(proc: subprocess.Popen) -> None:
         proc.wait()
 
 
-def _round_trips(rig, n: int) -> dict:
+def _round_trips(rig, n: int, warmup: int = 20) -> dict:
+    """SET_PRESSURE -> ACK times in ms (after ``warmup`` untimed ones: the device was just
+    switched to the stream rate and the host's caches and threads are cold)."""
+    for i in range(warmup):
+        rig.set_pressure((1.0 if i % 2 else 0.0, 0.0, 0.0))
     times = []
     for i in range(n):
         target = (1.0 if i % 2 else 0.0, 0.0, 0.0)
@@ -82,6 +86,7 @@ def _round_trips(rig, n: int) -> dict:
     times.sort()
     return {
         "n": n,
+        "warmup": warmup,
         "median_ms": statistics.median(times),
         "p99_ms": times[min(n - 1, int(0.99 * n))],
         "max_ms": times[-1],

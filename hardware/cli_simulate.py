@@ -88,6 +88,8 @@ def simulate_handler(args: argparse.Namespace) -> dict:
         slew_kpa_per_s=args.slew_kpa_per_s,
         valve_full_scale_kpa=max(100.0, args.max_kpa),
         firmware_version="pasoro-fw 1.0.0 (simulator)",
+        # Wall-clock serving shares the CPU: catch up on up to 250 ms of missed sample slots.
+        max_catchup_ms=250,
     )
     if args.response_table:
         response = TableResponse.from_csv(args.response_table)
@@ -97,15 +99,18 @@ def simulate_handler(args: argparse.Namespace) -> dict:
         response, config=config, plan=plan, seed=args.seed, port_file=args.port_file,
         tcp_port=args.tcp, log_stream=sys.stderr,
     )
-    previous = signal.getsignal(signal.SIGTERM)
-    try:
-        signal.signal(signal.SIGTERM, lambda *_: server.stop())
-    except ValueError:  # not the main thread (in-process tests): rely on duration/stop()
-        previous = None
+    # Both signals stop the server cleanly (also when the shell started us with SIGINT
+    # ignored, as it does for background jobs).
+    previous = {}
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        try:
+            previous[signum] = signal.signal(signum, lambda *_: server.stop())
+        except ValueError:  # not the main thread (in-process tests): duration/stop() only
+            break
     try:
         summary = server.serve(duration_s=args.duration_s)
     finally:
-        if previous is not None:
-            signal.signal(signal.SIGTERM, previous)
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
     summary["response"] = response.source if args.response_table else "model.chain"
     return summary

@@ -4,7 +4,7 @@ Outer mold (pour orientation z up): a block around the cast's envelope, split on
 parting plane y = 0 into ``mold_half_a`` (y > 0) and ``mold_half_b`` (y < 0), standing on
 ``mold_base`` whose top face is the cast's bottom face z = z_min. Half A carries pins into
 half B; the base carries pins into both halves; the sprue and vents leave through the top, in
-the parting plane; coil seats (cradle ribs) sit in the parting plane; the wax cores hang on
+the parting plane; coil seats (combs) sit in the parting plane; the wax cores hang on
 their core prints, which stand in sockets of the base.
 
 Core mold: per wax core, a block split on the meridian plane that contains the core's own
@@ -30,7 +30,7 @@ from geometry.mold.features import (
 )
 from geometry.mold.highpoints import ceiling_high_points, in_region
 from geometry.mold.settings import MoldSettings
-from geometry.mold.solids import box, cylinder_between, rotate_z, union_all
+from geometry.mold.solids import box, cylinder_between, drop_slivers, rotate_z, union_all
 
 
 @dataclass
@@ -44,6 +44,9 @@ class Part:
     up: tuple[float, float, float] = (0.0, 0.0, 1.0)
     quantity: int = 1
     explode: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+    def __post_init__(self) -> None:
+        self.solid = drop_slivers(self.solid)
 
 
 @dataclass
@@ -77,7 +80,7 @@ def core_with_prints(core: CoreSpec, settings: MoldSettings, solid: mf.Manifold 
     return union_all(pieces)
 
 
-def _block_dims(radius: float, z_lo: float, z_hi: float, settings: MoldSettings):
+def block_dims(radius: float, z_lo: float, z_hi: float, settings: MoldSettings):
     """Half-extents of a mold block: x has the key band beyond the margin, y only the margin."""
     m = settings.mold_margin_mm
     hx = radius + m + key_band_mm(settings)
@@ -105,7 +108,7 @@ def build_outer_mold(cast: CastModel, settings: MoldSettings) -> OuterMold:
     """Outer mold of ``cast``: two halves split on y = 0 and a base (see module doc)."""
     R = cast.radius_mm
     z0, z1 = cast.z_range_mm
-    hx, hy, zb, zt = _block_dims(R, z0, z1, settings)
+    hx, hy, zb, zt = block_dims(R, z0, z1, settings)
     m, band = settings.mold_margin_mm, key_band_mm(settings)
     block = box((-hx, -hy, zb), (hx, hy, zt))
     upper = box((-hx, -hy, z0), (hx, hy, zt)) - cast.envelope
@@ -142,8 +145,9 @@ def build_outer_mold(cast: CastModel, settings: MoldSettings) -> OuterMold:
     )
     explode = 0.6 * (2 * R + 2 * m)
     parts = [
-        Part("mold_half_a", half_a, "printed", up=(0.0, 1.0, 0.0), explode=(0.0, explode, 0.0)),
-        Part("mold_half_b", half_b, "printed", up=(0.0, -1.0, 0.0), explode=(0.0, -explode, 0.0)),
+        # halves print on their back face, parting face up: the cavity is an open trough
+        Part("mold_half_a", half_a, "printed", up=(0.0, -1.0, 0.0), explode=(0.0, explode, 0.0)),
+        Part("mold_half_b", half_b, "printed", up=(0.0, 1.0, 0.0), explode=(0.0, -explode, 0.0)),
         Part("mold_base", base, "printed", up=(0.0, 0.0, 1.0), explode=(0.0, 0.0, -explode)),
     ]
     warnings = _check_prints(cast)
@@ -197,7 +201,7 @@ def build_core_mold(core: CoreSpec, settings: MoldSettings) -> CoreMold:
     cavity = rotate_z(core_with_prints(core, settings, solid), turn)
     (xl, yl, zl), (xh, yh, zh) = _bounds(cavity)
     radius = max(abs(xl), abs(xh), abs(yl), abs(yh))
-    hx, hy, zb, zt = _block_dims(radius, zl, zh, settings)
+    hx, hy, zb, zt = block_dims(radius, zl, zh, settings)
     block = box((-hx, -hy, zb), (hx, hy, zt)) - cavity
     polygon = core.polygon_mm
     highs = ceiling_high_points([polygon], in_region(polygon, []))
@@ -211,8 +215,8 @@ def build_core_mold(core: CoreSpec, settings: MoldSettings) -> CoreMold:
     half_b = (block ^ box((-hx, -hy, zb), (hx, 0.0, zt))) - keys.sockets
     e = 0.6 * 2 * hy
     parts = [
-        Part(f"{core.name}_mold_a", half_a, "printed", up=(0.0, 1.0, 0.0), explode=(0, e, 0)),
-        Part(f"{core.name}_mold_b", half_b, "printed", up=(0.0, -1.0, 0.0), explode=(0, -e, 0)),
+        Part(f"{core.name}_mold_a", half_a, "printed", up=(0.0, -1.0, 0.0), explode=(0, e, 0)),
+        Part(f"{core.name}_mold_b", half_b, "printed", up=(0.0, 1.0, 0.0), explode=(0, -e, 0)),
     ]
     return CoreMold(parts, cavity, slots_to_cut, len(pour.vents), keys.count)
 

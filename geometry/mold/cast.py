@@ -10,7 +10,7 @@ from simple closed-form shapes. Units: mm.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 
 import manifold3d as mf
 import numpy as np
@@ -96,7 +96,6 @@ class CastModel:
     coils: tuple[CoilHelix, ...]
     coil_solid: mf.Manifold
     silicone_volume_mm3: float
-    notes: tuple[str, ...] = field(default_factory=tuple)
 
     @property
     def radius_mm(self) -> float:

@@ -24,7 +24,14 @@ import numpy as np
 from geometry import profile
 from geometry.mold.cast import CastModel, CoilHelix, CorePrint, CoreSpec, helix_tube
 from geometry.mold.settings import MoldSettings
-from geometry.mold.solids import box, cylinder_between, revolve_polygons, rotate_z, union_all
+from geometry.mold.solids import (
+    box,
+    cylinder_between,
+    drop_slivers,
+    revolve_polygons,
+    rotate_z,
+    union_all,
+)
 from geometry.parameters import FAEParameters, FAUParameters
 
 
@@ -116,7 +123,7 @@ def fae_cast(fae: FAEParameters, settings: MoldSettings, name: str = "fae") -> C
         # ribs of every channel that feeds a layer above this one
         above = [angles[j - 2] for j in range(layer + 1, n + 1)]
         slots = [blank ^ _rib_slabs(fae, a, layer) for a in above]
-        solid = blank - union_all(slots) if slots else blank
+        solid = drop_slivers(blank - union_all(slots)) if slots else blank
         if layer == 1:
             # axial inlet: any meridian plane contains it; take the one perpendicular to the
             # first rib slot, so the slots pull straight out of the core mold

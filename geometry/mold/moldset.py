@@ -183,8 +183,14 @@ def build_mold_set(cast: CastModel, settings: MoldSettings, quantity: int = 1) -
     )
 
 
-def part_report(part: Part, path: Path | None, settings: MoldSettings, prefix: str = "") -> dict:
-    """Watertightness, volume and (printed parts) printability of one part."""
+def part_report(
+    part: Part,
+    path: Path | None,
+    settings: MoldSettings,
+    prefix: str = "",
+    printability: bool = True,
+) -> dict:
+    """Watertightness, volume and (printed parts, if ``printability``) walls and overhangs."""
     mesh = to_trimesh(part.solid)
     report = {
         "name": prefix + part.name,
@@ -199,7 +205,7 @@ def part_report(part: Part, path: Path | None, settings: MoldSettings, prefix: s
         "volume_mm3": float(part.solid.volume()),
         "triangles": len(mesh.faces),
     }
-    if part.kind == "printed":
+    if printability and part.kind == "printed":
         report.update(wall_report(mesh.vertices, mesh.faces, settings.min_wall_mm, samples=400))
         report["overhang"] = overhang_report(mesh.vertices, mesh.faces, np.asarray(part.up))
     return report

@@ -74,6 +74,20 @@ def rotate_z(solid: mf.Manifold, angle_rad: float) -> mf.Manifold:
     return solid.rotate((0.0, 0.0, float(np.degrees(angle_rad))))
 
 
+def drop_slivers(solid: mf.Manifold, min_volume_mm3: float = 1e-6) -> mf.Manifold:
+    """The solid without zero-volume shells.
+
+    Booleans whose faces coincide with a vertex plane of the other operand (a rib box ending
+    exactly at a fold vertex) can leave degenerate shells of no volume; they are valid
+    manifolds but break watertightness checks once a mesh tool merges their vertices.
+    """
+    pieces = solid.decompose()
+    if len(pieces) <= 1:
+        return solid
+    keep = [p for p in pieces if abs(p.volume()) > min_volume_mm3]
+    return mf.Manifold.compose(keep) if keep else mf.Manifold()
+
+
 def to_trimesh(solid: mf.Manifold) -> trimesh.Trimesh:
     """Triangle mesh of a manifold solid (vertices shared, so watertightness is checkable)."""
     mesh = solid.to_mesh()

@@ -58,7 +58,7 @@ class Firmware:
         self._ticks = hal.ticks_us()
         self._control_period_us = 1000000 // cfg.control_rate_hz
         self._next_control_us = 0
-        self._last_control_us = 0
+        self._last_control_us = None
         self.control_overruns = 0
         self.sample_rate_hz = 0
         self._set_rate(cfg.sample_rate_hz)
@@ -178,6 +178,8 @@ class Firmware:
         for ch in range(N_CHANNELS):
             self._vent_channel(ch)
         self.vent_events.append((self.now_us, reason))
+        if len(self.vent_events) > 32:  # bounded: a board has little RAM
+            self.vent_events.pop(0)
 
     def _regulate(self, ch, target_kpa):
         if self.vent_open[ch]:
@@ -196,7 +198,8 @@ class Firmware:
 
     def _control(self, now):
         cfg = self.cfg
-        dt_s = (now - self._last_control_us) / 1e6 if self._last_control_us else 0.0
+        last = self._last_control_us
+        dt_s = (now - last) / 1e6 if last is not None else 0.0
         dt_s = min(dt_s, 10 * self._control_period_us / 1e6)
         self._last_control_us = now
         limit = cfg.max_kpa + cfg.overpressure_margin_kpa

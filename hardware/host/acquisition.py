@@ -1,8 +1,12 @@
 """Couple a ``Rig``'s callbacks to the sensor processing and the run database writer.
 
 Runs on the rig's reader thread: one SAMPLE -> processing (alpha, theta, L, forces) ->
-``SampleRow`` -> the writer's queue. Keeps a short live status and a windowed mean for
-the protocol engine's per-point summary.
+``SampleRow`` -> the writer's queue. Keeps a short live status and, for the protocol
+engine, the per-point bookkeeping **in device time**: a point starts at the device
+timestamp of the ACK of its SET_PRESSURE, samples taken from then on carry its index, its
+settled window is the last ``window_fraction`` of the dwell, and it is complete when a
+sample taken at or after ``start + dwell`` has arrived. Host-side latency (a loaded machine
+delivers samples late and in bursts) therefore changes neither the labels nor the means.
 """
 
 from __future__ import annotations
@@ -15,7 +19,8 @@ from hardware.protocol.messages import Header, Sample
 from hardware.recorder.rows import EventRow, SampleRow
 from hardware.recorder.writer import SampleWriter
 
-FORCE_FAILED_RAW = 0xFFFF
+FORCE_FAILED_RAW = 0xFFFF  # PROTOCOL.md: a failed force sensor reports 0xFFFF
+WRAP_US = 1 << 32  # the device clock is u32 microseconds
 
 _WINDOW_FIELDS = (
     "p1_kpa", "p2_kpa", "p3_kpa", "alpha_deg", "theta_deg", "length_mm",
@@ -34,15 +39,63 @@ class Acquisition:
         self.writer = writer
         self.calibration = calibration
         self.processor = calibration.processor()
-        self.point: int | None = None
+        self.point: int | None = None  # label of samples taken before the current start
         self.samples = 0
         self.events = 0
         self.last: SampleRow | None = None
         self._lock = threading.Lock()
         self._sums: dict[str, float] = {}
         self._counts: dict[str, int] = {}
+        self._last_t32: int | None = None
+        self._t64 = 0
+        self._current: tuple[int, int, int, int] | None = None  # index, start, window, end
+        self.point_complete = threading.Event()
+
+    def unwrap(self, t_us: int) -> int:
+        """Device time (u32 us, wrapping) -> monotonic us, relative to the latest sample."""
+        if self._last_t32 is None:
+            return t_us
+        delta = (t_us - self._last_t32) % WRAP_US
+        if delta >= WRAP_US // 2:  # slightly before the latest sample (e.g. an ACK)
+            delta -= WRAP_US
+        return self._t64 + delta
+
+    def begin_point(self, index: int, start_t_us: int, dwell_s: float,
+                    window_fraction: float) -> None:
+        """Point ``index`` took effect at device time ``start_t_us`` (the ACK's timestamp)."""
+        with self._lock:
+            start = self.unwrap(start_t_us)
+            end = start + round(dwell_s * 1e6)
+            window = end - round(window_fraction * dwell_s * 1e6)
+            self._current = (index, start, window, end)
+            self._sums, self._counts = {}, {}
+            self.point_complete.clear()
+
+    def _label(self, t64: int) -> int | None:
+        """Point index of a sample taken at ``t64``; flags the point complete at its end.
+
+        Samples that arrive between the ACK and :meth:`begin_point` (a few ms) keep the
+        previous label; they never fall into the settled window.
+        """
+        cur = self._current
+        if cur is None:
+            return self.point
+        index, start, _window, end = cur
+        if t64 < start:
+            return self.point
+        if t64 >= end:
+            self.point = index
+            self.point_complete.set()
+            return index
+        return index
 
     def on_sample(self, host_time: float, header: Header, s: Sample) -> None:
+        with self._lock:
+            t64 = self.unwrap(header.t_us)
+            self._last_t32, self._t64 = header.t_us, t64
+            label = self._label(t64)
+            cur = self._current
+            in_window = cur is not None and cur[2] <= t64 < cur[3]
         alpha, theta, length, forces = self.processor.process(
             header.t_us, s.gyro_dps, s.accel_mps2, s.distance_mm,
             [0 if r == FORCE_FAILED_RAW else r for r in s.force_raw],
@@ -54,12 +107,14 @@ class Acquisition:
         row = SampleRow(
             host_time, header.t_us, header.seq, *s.pressure_kpa, s.distance_mm, *s.gyro_dps,
             *s.accel_mps2, *s.force_raw, s.valve_bits, s.status_bits, *forces,
-            _num(alpha), _num(theta), _num(length), self.point,
+            _num(alpha), _num(theta), _num(length), label,
         )
         self.samples += 1
         self.last = row
         if self.writer is not None:
             self.writer.add_sample(row)
+        if not in_window:
+            return
         with self._lock:
             for name in _WINDOW_FIELDS:
                 v = getattr(row, name)
@@ -75,13 +130,8 @@ class Acquisition:
     def note(self, kind: str, detail: dict, host_time: float) -> None:
         self.on_event(EventRow(host_time, kind, detail))
 
-    def start_window(self) -> None:
-        """Start averaging (the settled part of a dwell)."""
-        with self._lock:
-            self._sums, self._counts = {}, {}
-
     def window_means(self) -> dict[str, float | None]:
-        """Means of the pressures, pose and forces since :meth:`start_window` (None: no data)."""
+        """Means of pressures, pose and forces over the settled window (None: no data)."""
         with self._lock:
             out: dict[str, float | None] = {
                 name: (self._sums[name] / self._counts[name] if self._counts.get(name) else None)

@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from hardware.host.rig import Rig
+from hardware.host.safety import vent_on_signals
 from hardware.processing.calibration import RigCalibration
 from hardware.processing.force import fit_force_calibration
 from hardware.protocol.messages import Header, Sample
@@ -59,7 +60,9 @@ def calibrate_at_rest(
         accel.append(s.accel_mps2)
         dist.append(s.distance_mm)
 
-    with Rig(port, port_file=port_file, on_sample=on_sample) as rig:
+    rig = Rig(port, port_file=port_file, on_sample=on_sample)
+    rig.connect()
+    with vent_on_signals(rig):  # closes (and vents) on every way out
         rig.vent()
         time.sleep(seconds)
     if len(gyro) < 20:

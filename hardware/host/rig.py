@@ -87,11 +87,12 @@ class RigInfo:
 
 
 class _Pending:
-    __slots__ = ("event", "reply")
+    __slots__ = ("event", "reply", "t_us")
 
     def __init__(self) -> None:
         self.event = threading.Event()
         self.reply: Message | None = None
+        self.t_us = 0  # device clock when it answered
 
 
 class Rig:
@@ -163,7 +164,8 @@ class Rig:
         self.disconnects = 0
         self.reconnects = 0
         self.bad_messages = 0
-        self.link_generation = 0  # +1 per successful (re)connect; lets callers notice
+        self.link_generation = 0  # +1 per (re)connect or device vent; lets callers notice
+        self.last_ack_t_us = 0  # device clock (u32 us) of the last ACK: when a command took effect
 
         self._port = None
         self._tx_lock = threading.Lock()
@@ -195,10 +197,13 @@ class Rig:
 
     def connect(self, timeout_s: float = 2.0) -> RigInfo:
         """Open the port, handshake (protocol version check) and start the threads."""
+        if self._closed or self._stop.is_set():
+            raise LinkLostError("this Rig was closed or failed to connect: make a new one")
         self._open_port()
         try:
             info = self._handshake(timeout_s)
         except BaseException:
+            self._stop.set()  # ends the reader thread started by _open_port
             self._close_port()
             raise
         self._link_up.set()
@@ -216,11 +221,12 @@ class Rig:
             self.last_targets_kpa = targets
         return ack
 
-    def vent(self, channel_mask: int = 0x07, timeout_s: float | None = None) -> Ack:
+    def vent(self, channel_mask: int = 0x07, timeout_s: float | None = None,
+             link_timeout_s: float | None = None) -> Ack:
         """Open the vent valves of the channels in ``channel_mask`` (0x07 = all)."""
         if not 1 <= channel_mask <= 0x07:
             raise ValueError(f"channel_mask = {channel_mask} is not allowed: 1 to 7")
-        ack = self.command(Vent(channel_mask), timeout_s)
+        ack = self.command(Vent(channel_mask), timeout_s, link_timeout_s)
         if channel_mask == 0x07:
             with self._setpoint_lock:
                 self.last_targets_kpa = (0.0, 0.0, 0.0)
@@ -258,8 +264,14 @@ class Rig:
         while True:
             self._wait_link(timeout_s=max(0.0, give_up - time.monotonic()))
             pending = _Pending()
-            seq = self._send(msg, pending)
             tries += 1
+            try:
+                seq = self._send(msg, pending)
+            except LinkLostError:
+                if time.monotonic() >= give_up:
+                    raise
+                time.sleep(0.01)  # the link dropped between the check and the write
+                continue
             if pending.event.wait(timeout):
                 reply = pending.reply
                 if isinstance(reply, Nak):
@@ -269,6 +281,7 @@ class Rig:
                         reply.reason,
                     )
                 assert isinstance(reply, Ack)
+                self.last_ack_t_us = pending.t_us
                 return reply
             with self._tx_lock:
                 self._pending.pop(seq, None)
@@ -285,7 +298,8 @@ class Rig:
         try:
             if self._link_up.is_set():
                 with contextlib.suppress(Exception):
-                    self.vent(timeout_s=0.2)
+                    # retry for 1 s at most: past that the device's watchdog vents anyway
+                    self.vent(timeout_s=0.2, link_timeout_s=1.0)
                     self._vented_on_close = True
             if not self._vented_on_close and self._port is not None:
                 # no ACK possible: fire the frame anyway, the watchdog vents within 0.5 s
@@ -488,6 +502,7 @@ class Rig:
                 pending = self._pending.pop(msg.acked_seq, None)
             if pending is not None:
                 pending.reply = msg
+                pending.t_us = header.t_us
                 pending.event.set()
         elif isinstance(msg, Info):
             self._info_msg = msg

@@ -85,7 +85,7 @@ def tilt_from_gravity(u: ArrayLike) -> tuple[float, float]:
 
     Straight up (alpha = 0) theta is undefined; 0 is returned.
     """
-    ux, uy, uz = (float(v) for v in np.asarray(u, dtype=float))
+    ux, uy, uz = float(u[0]), float(u[1]), float(u[2])
     horizontal = math.hypot(ux, uy)
     alpha = math.atan2(horizontal, uz)
     theta = math.atan2(-uy, -ux) if horizontal > 1e-12 else 0.0
@@ -104,27 +104,54 @@ def rotation_aligning(a: ArrayLike, b: ArrayLike) -> NDArray[np.float64]:
     return np.eye(3) + vx + vx @ vx / (1.0 + c)
 
 
-def _rotate(u: NDArray[np.float64], rotvec: NDArray[np.float64]) -> NDArray[np.float64]:
+# The per-sample maths runs at up to 1 kHz on 3-vectors: plain floats are ~20x faster than
+# numpy calls of this size (measured: 105 -> 10 us per filter update on the dev box).
+Vec = tuple[float, float, float]
+
+
+def _dot(a: Vec, b: Vec) -> float:
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+def _cross(a: Vec, b: Vec) -> Vec:
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+
+
+def _unit(a: Vec) -> Vec:
+    n = math.sqrt(_dot(a, a))
+    return (a[0] / n, a[1] / n, a[2] / n)
+
+
+def _rotate(u: Vec, rotvec: Vec) -> Vec:
     """Rodrigues rotation of ``u`` by the rotation vector ``rotvec`` (rad)."""
-    angle = float(np.linalg.norm(rotvec))
+    angle = math.sqrt(_dot(rotvec, rotvec))
     if angle < 1e-15:
         return u
-    k = rotvec / angle
-    return u * math.cos(angle) + np.cross(k, u) * math.sin(angle) + k * np.dot(k, u) * (
-        1.0 - math.cos(angle)
-    )
+    k = (rotvec[0] / angle, rotvec[1] / angle, rotvec[2] / angle)
+    c, s = math.cos(angle), math.sin(angle)
+    kxu = _cross(k, u)
+    ku = _dot(k, u) * (1.0 - c)
+    return (u[0] * c + kxu[0] * s + k[0] * ku, u[1] * c + kxu[1] * s + k[1] * ku,
+            u[2] * c + kxu[2] * s + k[2] * ku)
 
 
-def _slerp(a: NDArray[np.float64], b: NDArray[np.float64], k: float) -> NDArray[np.float64]:
+def _slerp(a: Vec, b: Vec, k: float) -> Vec:
     """Point a fraction ``k`` of the great-circle way from unit ``a`` to unit ``b``."""
-    c = min(1.0, max(-1.0, float(np.dot(a, b))))
+    c = min(1.0, max(-1.0, _dot(a, b)))
     omega = math.acos(c)
     if omega < 1e-9:
-        out = a + k * (b - a)
+        out = (a[0] + k * (b[0] - a[0]), a[1] + k * (b[1] - a[1]), a[2] + k * (b[2] - a[2]))
     else:
         s = math.sin(omega)
-        out = (math.sin((1 - k) * omega) * a + math.sin(k * omega) * b) / s
-    return out / np.linalg.norm(out)
+        wa, wb = math.sin((1 - k) * omega) / s, math.sin(k * omega) / s
+        out = (wa * a[0] + wb * b[0], wa * a[1] + wb * b[1], wa * a[2] + wb * b[2])
+    return _unit(out)
+
+
+def _apply(m: tuple[Vec, Vec, Vec], v) -> Vec:
+    x, y, z = float(v[0]), float(v[1]), float(v[2])
+    return (m[0][0] * x + m[0][1] * y + m[0][2] * z, m[1][0] * x + m[1][1] * y + m[1][2] * z,
+            m[2][0] * x + m[2][1] * y + m[2][2] * z)
 
 
 class TiltFilter:
@@ -149,33 +176,39 @@ class TiltFilter:
         if not (math.isfinite(time_constant_s) and time_constant_s > 0):
             raise ValueError(f"time_constant_s = {time_constant_s} is not allowed: need > 0 s")
         self.tau = float(time_constant_s)
-        self.bias_rad = np.radians(np.asarray(gyro_bias_dps, dtype=float).reshape(3))
-        self.mount = (
+        bias = np.radians(np.asarray(gyro_bias_dps, dtype=float).reshape(3))
+        self.bias_rad: Vec = (float(bias[0]), float(bias[1]), float(bias[2]))
+        mount = (
             np.eye(3)
             if level_reference is None
             else rotation_aligning(level_reference, (0.0, 0.0, 1.0))
         )
+        self.mount = tuple(tuple(float(v) for v in row) for row in mount)
         self.accel_gate = accel_gate
-        self.u: NDArray[np.float64] | None = None
+        self.u: Vec | None = None
 
     def reset(self) -> None:
         self.u = None
 
     def update(self, gyro_dps: ArrayLike, accel_ms2: ArrayLike, dt_s: float) -> tuple[float, float]:
         """Advance by ``dt_s`` seconds; return (alpha_rad, theta_rad)."""
-        omega = self.mount @ (np.radians(np.asarray(gyro_dps, dtype=float)) - self.bias_rad)
-        accel = self.mount @ np.asarray(accel_ms2, dtype=float)
-        norm = float(np.linalg.norm(accel))
+        b = self.bias_rad
+        omega = _apply(self.mount, (math.radians(gyro_dps[0]) - b[0],
+                                    math.radians(gyro_dps[1]) - b[1],
+                                    math.radians(gyro_dps[2]) - b[2]))
+        accel = _apply(self.mount, accel_ms2)
+        norm = math.sqrt(_dot(accel, accel))
         usable = math.isfinite(norm) and (
             abs(norm / STANDARD_GRAVITY_MS2 - 1.0) <= self.accel_gate
         )
+        measured = (accel[0] / norm, accel[1] / norm, accel[2] / norm) if usable else None
         if self.u is None:
-            if not usable:
+            if measured is None:
                 return math.nan, math.nan
-            self.u = accel / norm
+            self.u = measured
             return tilt_from_gravity(self.u)
-        if dt_s > 0 and np.isfinite(omega).all():
-            self.u = _rotate(self.u, -omega * dt_s)
-        if usable and dt_s > 0:
-            self.u = _slerp(self.u, accel / norm, dt_s / (self.tau + dt_s))
+        if dt_s > 0 and all(math.isfinite(w) for w in omega):
+            self.u = _rotate(self.u, (-omega[0] * dt_s, -omega[1] * dt_s, -omega[2] * dt_s))
+        if measured is not None and dt_s > 0:
+            self.u = _slerp(self.u, measured, dt_s / (self.tau + dt_s))
         return tilt_from_gravity(self.u)

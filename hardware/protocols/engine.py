@@ -1,7 +1,8 @@
 """Run engine: execute a plan on a rig, one point at a time, recorded and resumable.
 
-Per point: ``point_start`` event, SET_PRESSURE, the settling dwell, then a ``point_done``
-event carrying the means over the last ``window_fraction`` of the dwell (the settled part).
+Per point: ``point_start`` event, SET_PRESSURE, the settling dwell (timed on the device's
+clock from the ACK, see ``hardware.host.acquisition``), then a ``point_done`` event carrying
+the means over the last ``window_fraction`` of the dwell (the settled part).
 ``point_done`` events are what ``--resume`` skips. If the link was re-established during a
 dwell (the device vented meanwhile) the rig restores the set-point and the dwell starts
 again, so every completed point was held for a full, uninterrupted dwell.
@@ -18,7 +19,10 @@ from hardware.protocols.plans import PlanPoint
 
 
 class RigLike(Protocol):
+    """What the engine needs of a device (``hardware.host.Rig`` or a test double)."""
+
     link_generation: int
+    last_ack_t_us: int
 
     def set_pressure(self, targets_kpa: Sequence[float]) -> object: ...
 
@@ -32,6 +36,7 @@ class RunEngine:
         window_fraction: the trailing fraction of each dwell averaged into the point summary.
         progress: show a rich progress bar with live status on stderr.
         max_restarts: how often one point's dwell may restart after reconnects.
+        sample_timeout_s: how long past the dwell to wait for the sample that ends it.
     """
 
     def __init__(
@@ -41,6 +46,7 @@ class RunEngine:
         window_fraction: float = 0.25,
         progress: bool = True,
         max_restarts: int = 10,
+        sample_timeout_s: float = 5.0,
     ) -> None:
         if not 0 < window_fraction <= 1:
             raise ValueError(f"window_fraction = {window_fraction} is not allowed: (0, 1]")
@@ -49,7 +55,10 @@ class RunEngine:
         self.window_fraction = window_fraction
         self.progress = progress
         self.max_restarts = max_restarts
+        self.sample_timeout_s = sample_timeout_s
         self.summaries: list[dict] = []
+        self._rate_mark: tuple[float, int] | None = None
+        self._rate = 0.0
 
     def execute(self, plan: list[PlanPoint], completed: set[int] | None = None) -> list[dict]:
         """Run every point of ``plan`` not in ``completed``; return the new point summaries."""
@@ -85,36 +94,48 @@ class RunEngine:
                 bar.advance(task)
         return self.summaries
 
+    def _status(self, point: PlanPoint) -> str:
+        """Live status: point, pressures, alpha, sample rate and frames lost so far."""
+        now = time.monotonic()
+        if self._rate_mark is None or now - self._rate_mark[0] > 1.0:
+            if self._rate_mark is not None:
+                self._rate = (self.acq.samples - self._rate_mark[1]) / (now - self._rate_mark[0])
+            self._rate_mark = (now, self.acq.samples)
+        lost = self.rig.stats()["frames_lost"]
+        return f"#{point.index} {self.acq.status_text()} {self._rate:.0f} samples/s lost={lost}"
+
     def _run_point(self, point: PlanPoint, show) -> None:
         for _ in range(self.max_restarts + 1):
             generation = self.rig.link_generation
-            self.acq.point = point.index
             self.acq.note("point_start", {"point": point.index,
                                           "targets_kpa": list(point.targets_kpa),
                                           "label": point.label}, time.time())
             self.rig.set_pressure(point.targets_kpa)
-            start = time.monotonic()
-            window_at = start + point.dwell_s * (1.0 - self.window_fraction)
-            end = start + point.dwell_s
-            windowed = False
-            while (now := time.monotonic()) < end and self.rig.link_generation == generation:
-                if not windowed and now >= window_at:
-                    self.acq.start_window()
-                    windowed = True
+            # the dwell runs on the device clock from the ACK (see Acquisition)
+            self.acq.begin_point(point.index, self.rig.last_ack_t_us, point.dwell_s,
+                                 self.window_fraction)
+            give_up = time.monotonic() + point.dwell_s + self.sample_timeout_s
+            while not self.acq.point_complete.is_set() and \
+                    self.rig.link_generation == generation:
+                if time.monotonic() > give_up:
+                    raise RuntimeError(
+                        f"point {point.index}: no sample taken after its {point.dwell_s} s "
+                        f"dwell arrived within {self.sample_timeout_s} s more: is the rig "
+                        "streaming?"
+                    )
                 if show is not None:
-                    stats = self.rig.stats()
-                    show(f"#{point.index} {self.acq.status_text()} lost={stats['frames_lost']}")
-                time.sleep(min(0.05, max(0.0, end - now)))
+                    show(self._status(point))
+                self.acq.point_complete.wait(0.05)
             if self.rig.link_generation == generation:
-                means = self.acq.window_means() if windowed else {"n": 0}
                 summary = {"point": point.index, "targets_kpa": list(point.targets_kpa),
-                           "label": point.label, "dwell_s": point.dwell_s, **means}
+                           "label": point.label, "dwell_s": point.dwell_s,
+                           **self.acq.window_means()}
                 self.acq.note("point_done", summary, time.time())
                 self.summaries.append(summary)
                 return
             self.acq.note("note", {"point": point.index,
-                                   "restart": "link re-established during the dwell"},
-                          time.time())
+                                   "restart": "link re-established or device vented during "
+                                   "the dwell"}, time.time())
         raise RuntimeError(
             f"point {point.index} could not be held for {point.dwell_s} s: the link dropped "
             f"{self.max_restarts + 1} times"

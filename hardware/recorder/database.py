@@ -24,6 +24,7 @@ import socket
 import sqlite3
 import time
 from dataclasses import dataclass
+from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
@@ -149,7 +150,15 @@ class RunSummary:
     firmware_version: str | None
 
     def as_dict(self) -> dict[str, Any]:
-        return dict(self.__dict__)
+        """The fields plus ``start_utc``/``stop_utc`` as ISO-8601 strings for people."""
+        out = dict(self.__dict__)
+        for key in ("start", "stop"):
+            t = out[f"{key}_time"]
+            out[f"{key}_utc"] = (
+                None if t is None
+                else datetime.fromtimestamp(t, tz=UTC).isoformat(timespec="seconds")
+            )
+        return out
 
 
 class RunDatabase:

@@ -137,6 +137,10 @@ class PtyEndpoint(_Endpoint):
         os.replace(tmp, self.link_path)
 
     def close(self) -> None:
+        # Remove the symlink first: its /dev/pts/N number may be reused by another process's
+        # pty, which a reconnecting host must not open by mistake.
+        with contextlib.suppress(FileNotFoundError):
+            self.link_path.unlink()
         if self.master is not None:
             os.close(self.master)
         self.master = None

@@ -119,7 +119,7 @@ boundary = "base"
     assert code == 0, result["message"]
     force = result["steps"][-1]["reactions"]["base"]
     assert force[1] == pytest.approx(0.2e-3 * 1.0, rel=0.03)
-    assert abs(force[0]) < 1e-3 * abs(force[1])
+    assert abs(force[0]) < 0.02 * abs(force[1])  # the deformed face tilts a little
 
     case.write_text(case.read_text().replace('boundary = "base"', 'boundary = "bottom"'))
     code = run(["fea", "run", str(case), "--out", str(tmp_path / "o2"), "--json"])

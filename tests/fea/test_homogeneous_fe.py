@@ -113,3 +113,18 @@ def test_compressible_uniaxial_against_scalar_energy():
     u = sol.steps[-1].u
     y_nodes = sol.basis_u.doflocs[1, 1::3]
     assert np.allclose(u[1::3], (s - 1) * y_nodes, atol=1e-9)
+
+
+def test_linear_elastic_material_small_strain_limit():
+    """The coil material (compressible neo-Hooke from E, nu): uniaxial P = E eps, lateral
+    strain -nu eps, for small strain."""
+    from fea.materials import LinearElasticMaterial
+
+    E, nu, eps = 2.0e5, 0.3, 1e-6
+    sol = solve(_block_problem("uniaxial", 1 + eps, material=LinearElasticMaterial(E, nu),
+                               steps=1), progress=False)
+    assert sol.converged, sol.message
+    assert sol.steps[-1].reactions["x1"][0] / eps == pytest.approx(E, rel=1e-5)
+    u, X = sol.steps[-1].u, sol.basis_u.doflocs
+    lateral = u[1::3][X[1, 1::3] > 0.5] / X[1, 1::3][X[1, 1::3] > 0.5]
+    assert np.allclose(lateral / eps, -nu, rtol=1e-5)

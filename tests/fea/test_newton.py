@@ -114,17 +114,19 @@ def test_adaptive_steps_cut_back_and_still_reach_the_load():
     assert la > 2.0
 
 
-def test_rigid_rotation_is_exact_and_stress_free():
+@pytest.mark.parametrize("dim", [2, 3])
+def test_rigid_rotation_is_exact_and_stress_free(dim):
     """Rotating one face (nothing else held) rotates the body rigidly by 60 degrees."""
     angle = np.pi / 3
-    problem = Problem(box_region(1), {"*": SOFT},
-                      [Rotation("x0", (0, 0, 1), (0.0, 0.0, 0.0), angle)], steps=3)
+    region = box_region(1, dim, "3d" if dim == 3 else "plane_strain")
+    problem = Problem(region, {"*": SOFT},
+                      [Rotation("x0", (0, 0, 1), (0.0, 0.5, 0.0), angle)], steps=3)
     sol = solve(problem, progress=False)
     assert sol.converged, sol.message
-    X = sol.basis_u.doflocs
+    X = sol.basis_u.doflocs - np.array([0.0, 0.5, 0.0])[:dim, None]
     n = X.shape[1]
-    R = rotation_matrix(np.array([0.0, 0.0, 1.0]), angle)
-    expected = ((R - np.eye(3)) @ X)[np.arange(n) % 3, np.arange(n)]
+    R = rotation_matrix(np.array([0.0, 0.0, 1.0]), angle)[:dim, :dim]
+    expected = ((R - np.eye(dim)) @ X)[np.arange(n) % dim, np.arange(n)]
     assert np.abs(sol.steps[-1].u - expected).max() < 1e-9
     assert np.abs(sol.steps[-1].p).max() < 1e-12
     assert np.abs(sol.steps[-1].reactions["x0"]).max() < 1e-12
@@ -163,3 +165,27 @@ def test_pardiso_and_superlu_agree():
     open_problem = Problem(region, {"*": SOFT}, [Fixed("x0", (0,))],
                            [Pressure("outer", -0.002)], steps=2)
     assert solve(open_problem, progress=False).linear_solver == "pardiso (unsymmetric)"
+
+
+def test_bad_region_tags_are_named():
+    problem = _uniaxial(1.2)
+    mesh = problem.region.mesh
+    interior = np.setdiff1d(np.arange(mesh.nfacets), mesh.boundary_facets())[:3]
+    problem.region.boundaries["inside"] = interior
+    problem.loads = [Pressure("inside", 0.01)]
+    with pytest.raises(ValueError, match="loads\\[0\\].boundary = 'inside'.*interior facets"):
+        solve(problem, progress=False)
+    problem.region.boundaries["inside"] = np.array([mesh.nfacets + 5])
+    with pytest.raises(ValueError, match="region.boundaries\\['inside'\\]"):
+        solve(problem, progress=False)
+
+
+def test_auto_falls_back_to_superlu_without_pypardiso(monkeypatch):
+    import fea.linear_solver as ls
+
+    monkeypatch.setattr(ls, "pardiso_available", lambda: False)
+    assert ls.choose_solver("auto") == "superlu"
+    with pytest.raises(ValueError, match="linear_solver = 'pardiso' is not allowed here"):
+        ls.choose_solver("pardiso")
+    sol = solve(_uniaxial(1.3, steps=1), progress=False)
+    assert sol.converged and sol.linear_solver == "superlu"

@@ -67,12 +67,13 @@ def test_cli_rejects_bad_flags_before_building(monkeypatch, capsys, tmp_path):
     from validation.cli import run
 
     _geometry_wired(monkeypatch)
-    import geometry.mold.moldset as moldset
+    import geometry.mold
 
     def boom(*args, **kwargs):
-        raise AssertionError("boolean work started before validation")
+        raise AssertionError("solid work started before validation")
 
-    monkeypatch.setattr(moldset, "build_mold_set", boom)
+    for name in ("build_mold_set", "fau_cast", "fae_cast"):
+        monkeypatch.setattr(geometry.mold, name, boom)
     out = str(tmp_path / "o")
     cases = [
         (["--clearance-mm", "0"], "clearance_mm = 0.0 is not allowed"),

@@ -19,8 +19,8 @@ SEG = 96
 
 
 def ngon(radius: float, n: int) -> float:
-    """Area of the regular n-gon inscribed in a circle of ``radius``."""
-    return 0.5 * n * radius**2 * np.sin(2 * np.pi / n)
+    """Area of the regular n-gon inscribed in a circle of ``radius`` (what manifold3d builds)."""
+    return polygon_circle_area(radius, n)
 
 
 @pytest.fixture(scope="module")
@@ -33,6 +33,11 @@ def fau_set():
 def fae_set():
     settings = MoldSettings()
     return build_mold_set(fae_cast(FAEParameters(), settings), settings), settings
+
+
+def test_ngon_area_closed_form():
+    assert polygon_circle_area(1.0, 4) == pytest.approx(2.0)  # the square in the unit circle
+    assert polygon_circle_area(2.0, 6) == pytest.approx(6 * np.sqrt(3))  # six triangles
 
 
 def test_key_socket_exceeds_pin_by_the_clearance():
@@ -149,7 +154,7 @@ def test_every_part_watertight(fau_set, fae_set):
 
     for mold_set, settings in (fau_set, fae_set):
         for part in mold_set.parts:
-            report = part_report(part, None, settings)
+            report = part_report(part, None, settings, printability=False)
             assert report["watertight"], part.name
             assert report["volume_mm3"] > 0
 
@@ -164,7 +169,6 @@ def test_coil_seats_hold_the_coil_in_the_parting_plane(fau_set):
     assert (seats ^ cast.coil_solid).volume() < 1e-6
     assert seats.volume() == pytest.approx(mold_set.volume.seat_volume_mm3)
     assert 0 < seats.volume() < 0.01 * mold_set.volume.silicone_volume_mm3
-    assert polygon_circle_area(1.0, 4) == pytest.approx(2.0)
 
 
 def test_wax_core_is_the_cavity_positive(fau_set):
@@ -235,3 +239,46 @@ def test_helix_wire_volume_is_cross_section_times_length():
     expected = ngon(0.5, 16) * coil.length_mm()
     assert tube.volume() == pytest.approx(expected, rel=5e-3)
     assert coil.length_mm() == pytest.approx(3.5 * np.hypot(np.pi * 26.5, 2.0))
+
+
+def test_user_fae_of_four_layers_is_watertight_and_conserves_volume():
+    """A user's geometry (D 40 mm, 3 folds, 4 layers: three ribs per lower cavity whose boxes
+    end on fold vertices) must still give clean solids and the 1 % volume identity."""
+    from geometry.mold.moldset import part_report
+    from geometry.parameters import parameters_from_dict
+
+    params = parameters_from_dict(
+        {
+            "fau": {
+                "outer_diameter_mm": 40.0,
+                "height_mm": 30.0,
+                "side_wall_thickness_mm": 8.0,
+                "coil_diameter_mm": 35.0,
+                "coil_pitch_mm": 3.0,
+                "wire_diameter_mm": 1.2,
+                "fold_count": 3,
+            },
+            "fae": {"layers": 4},
+        }
+    )
+    settings = MoldSettings(clearance_mm=0.3, mold_margin_mm=10.0)
+    mold_set = build_mold_set(fae_cast(params.fae, settings), settings)
+    assert len(mold_set.cast.cores) == 4
+    for part in mold_set.parts:
+        assert part_report(part, None, settings, printability=False)["watertight"], part.name
+    assert abs(mold_set.volume.error_vs_analytic) < 0.01
+    assert abs(mold_set.volume.error_vs_solid) < 1e-6
+
+
+def test_mold_halves_print_parting_face_up_with_little_overhang(fau_set):
+    """Printed on the back face, a half's cavity is an open trough (< 1 % overhang); turned
+    over onto its parting face the cavity becomes an arch (> 3 % overhang)."""
+    from geometry.mold.solids import to_trimesh
+    from geometry.printability import overhang_report
+
+    mold_set, _ = fau_set
+    for part in mold_set.parts[:2]:
+        mesh = to_trimesh(part.solid)
+        up = np.asarray(part.up)
+        assert overhang_report(mesh.vertices, mesh.faces, up)["overhang_share"] < 0.01
+        assert overhang_report(mesh.vertices, mesh.faces, -up)["overhang_share"] > 0.03

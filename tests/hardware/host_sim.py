@@ -79,11 +79,17 @@ class SimProcess:
         with open(self.log_path, "w") as log:
             self.proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=log, text=True,
                                          env=dict(os.environ, PYTHONUNBUFFERED="1"))
+        self.url: str | None = None  # socket://127.0.0.1:PORT with extra=["--tcp", "0"]
         deadline = time.monotonic() + 30
         while not (self.port_file.exists() and self.port_file.read_text().strip()):
             if self.proc.poll() is not None or time.monotonic() > deadline:
                 raise RuntimeError(f"simulator did not start: {self.log_path.read_text()}")
             time.sleep(0.02)
+        for line in self.log_path.read_text().splitlines():
+            with contextlib.suppress(json.JSONDecodeError):
+                event = json.loads(line)
+                if event.get("event") == "serving":
+                    self.url = event.get("url")
 
     def stop(self) -> None:
         self.proc.terminate()

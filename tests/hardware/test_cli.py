@@ -7,6 +7,8 @@ import json
 import subprocess
 import sys
 
+import pytest
+
 from hardware.recorder import EventRow, RunDatabase, SampleRow
 from validation.cli import run
 
@@ -83,3 +85,16 @@ def test_subprocess_runs_json(tmp_path):
                            str(db), "--json"], capture_output=True, text=True, timeout=60)
     assert proc.returncode == 0, proc.stderr
     assert json.loads(proc.stdout)["runs"][0]["samples"] == 4
+
+
+def test_bench_smoke_one_second_at_1khz(capsys):
+    """The benchmark's own path, short: 1 s at 1 kHz over the pty, no frame lost."""
+    assert run(["rig", "bench", "--seconds", "1", "--round-trips", "10", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    stream = out["stream_pty"]
+    assert stream["frames_lost"] == 0 and out["zero_lost_frames"]
+    # arrival rate over 1 s of host wall time: bursts on a loaded machine blur it
+    assert stream["rate_measured_hz"] == pytest.approx(1000, rel=0.2)
+    assert out["set_pressure_ack_pty"]["n"] == 10 and out["set_pressure_ack_tcp"]["n"] == 10
+    assert run(["rig", "bench", "--seconds", "0.5"]) == 2
+    assert "--seconds = 0.5 is not allowed" in capsys.readouterr().err

@@ -55,6 +55,8 @@ def test_kill_9_loses_at_most_200_ms_and_never_corrupts(tmp_path):
         while len(produced) < 1500 and time.monotonic() < deadline:
             seq, t = child.stdout.readline().split()
             produced[int(seq)] = float(t)
+        with RunDatabase(path) as reader:  # a reader meanwhile must not mark a live run stale
+            assert reader.run(run)["exit_status"] == "running"
         os.kill(child.pid, signal.SIGKILL)
         # lines written before the kill are still in the pipe
         for line in child.stdout:
@@ -75,6 +77,8 @@ def test_kill_9_loses_at_most_200_ms_and_never_corrupts(tmp_path):
     last_produced = max(produced)
     last_kept = seqs[-1]
     lost_s = produced[last_produced] - produced[last_kept]
+    print(f"kill -9: produced {last_produced + 1}, kept {last_kept + 1}, "
+          f"lost {lost_s * 1e3:.0f} ms")
     assert lost_s <= 0.2, f"lost {lost_s * 1e3:.0f} ms of samples ({last_produced - last_kept})"
 
     with RunDatabase(path) as db:

@@ -152,3 +152,41 @@ def test_over_pressure_refused_by_host_clamped_and_latched_by_firmware(tmp_path)
         with pytest.raises(CommandRefusedError, match="FAULT_LATCHED"):
             rig.set_pressure((5.0, 0.0, 0.0))
         assert rig.last_sample.status_bits & wire.STATUS_FAULT_LATCHED
+
+
+def test_property_no_command_sequence_exceeds_the_maximum(tmp_path):
+    """Hypothesis: bursts of raw SET_PRESSURE frames (no host check, no pause, values far
+    above the limit, negative, NaN) never make a measured pressure exceed max_kpa (plus 6
+    sigma of the 0.1 kPa sensor noise); host-checked calls above the limit never go out."""
+    from hypothesis import HealthCheck, given, settings
+    from hypothesis import strategies as st
+
+    max_kpa = 20.0
+    value = st.one_of(st.floats(-50, 200), st.just(float("nan")), st.just(max_kpa))
+    burst = st.lists(st.tuples(value, value, value), min_size=1, max_size=25)
+    peak = []
+
+    def on_sample(t, header, s):
+        peak.append(max(s.pressure_kpa))
+
+    with simulator_process(tmp_path, extra=["--max-kpa", str(max_kpa), "--rate-hz", "1000"]), \
+            Rig(port_file=tmp_path / "port.txt", on_sample=on_sample) as rig:
+
+        @settings(max_examples=12, deadline=None,
+                  suppress_health_check=[HealthCheck.function_scoped_fixture])
+        @given(burst)
+        def check(commands):
+            for targets in commands:
+                if all(0 <= v <= max_kpa for v in targets):
+                    rig.set_pressure(targets)
+                else:
+                    with pytest.raises(ValueError, match="is not allowed"):
+                        rig.set_pressure(targets)
+                    rig._send(SetPressure(targets), None)  # the raw frame, no ACK wait
+            time.sleep(0.15)
+
+        check()
+        rig.set_pressure((max_kpa,) * 3)
+        time.sleep(0.6)  # the final, sustained request at the limit
+    assert len(peak) > 1000
+    assert max_kpa - 1.0 <= max(peak) <= max_kpa + 0.6  # reached the limit, never beyond

@@ -40,3 +40,19 @@ def test_no_command_sequence_exceeds_max(cmds, seed, slew):
     peaks = [c.peak_kpa for c in rig.hal.channels]
     assert max(peaks) <= MAX_KPA + 1e-9
     assert rig.firmware.latched_code == 0  # the clamp alone kept it below the latch level
+
+
+@settings(max_examples=100, deadline=None)
+@given(st.lists(st.binary(max_size=60) | commands.map(lambda c: m.encode(c[0][0], 5, 0)),
+                max_size=10))
+def test_garbage_on_the_uart_never_crashes_the_firmware(chunks):
+    """Random bytes mixed with valid frames: the firmware keeps running, answers exactly the
+    valid host frames it was given (one ACK or NAK each) and nothing else."""
+    rig = VirtualRig(seed=1, step_us=500)
+    for chunk in chunks:
+        rig.send_raw(chunk)
+        rig.run(0.002)
+    valid = rig.firmware.rx_frames
+    answered = rig.of_type(m.Ack) + rig.of_type(m.Nak)
+    assert len(answered) == valid
+    assert rig.firmware.decoder.frames == valid

@@ -108,7 +108,7 @@ def test_handshake_heartbeat_gaps_and_vent_on_exit(device):
 def test_protocol_version_mismatch_is_a_clear_error():
     dev = ScriptedDevice(version=2, info_version=2)
     try:
-        with pytest.raises(ProtocolVersionError, match="protocol version 2.*version 1"):
+        with pytest.raises(ProtocolVersionError, match=r"protocol version 2.*version 1"):
             Rig(dev.path).connect(timeout_s=1.0)
     finally:
         dev.close()

@@ -201,3 +201,10 @@ def test_decoder_counts_crc_errors_and_ignores_empty_frames():
     assert [f.seq for f in frames] == [2]
     assert decoder.crc_errors + decoder.cobs_errors == 1
     assert decoder.errors == 1
+
+
+def test_unencodable_fields_are_a_typed_error_naming_the_message():
+    with pytest.raises(m.BadPayloadError, match="Vent"):
+        m.encode(m.Vent(300), 0, 0)
+    with pytest.raises(m.BadPayloadError, match="SetRate"):
+        m.encode(m.SetRate(-1), 0, 0)

@@ -43,7 +43,7 @@ def served(tmp_path_factory):
 
 @pytest.mark.parametrize("protocol", list(CASES))
 def test_protocol_runs_into_the_database(served, protocol):
-    server, tmp = served
+    _sim, tmp = served
     db = tmp / f"{protocol}.db"
     params = CASES[protocol]
     res = run_protocol(protocol, None, db, params, port_file=tmp / "port.txt",
@@ -132,3 +132,35 @@ def _signal_then_resume(server, tmp, sig):
     assert sorted(done) == list(range(6))  # every point once: none repeated, none missing
     assert len(events(db, run_id, "resume")) == 1
     assert gap_seqs(db, run_id) == set() or result["gaps"] >= 1  # a resumed run may gap
+
+
+def test_run_over_tcp_and_calibrate_then_use_the_calibration(tmp_path, capsys):
+    """socket:// URL end to end; `pasoro rig calibrate` removes the IMU bias at rest."""
+    from validation.cli import run
+
+    force_csv = tmp_path / "force.csv"
+    raw = [0, 1000, 2000, 3000]
+    force_csv.write_text("sensor,raw,load_n\n" + "".join(
+        f"{s},{r},{0.002 * r + 0.1 * s}\n" for s in (1, 2) for r in raw))
+    with simulator_process(tmp_path, seed=9, extra=["--tcp", "0"]) as sim:
+        assert sim.url and sim.url.startswith("socket://127.0.0.1:")
+        cal = tmp_path / "cal.json"
+        assert run(["rig", "calibrate", "--port", sim.url, "--seconds", "0.6",
+                    "--straight-length-mm", "75", "--force-csv", str(force_csv),
+                    "--force-degree", "1", "--out", str(cal), "--json"]) == 0
+        out = json.loads(capsys.readouterr().out)
+        assert out["samples"] >= 100
+        assert out["force"][0]["coefficients"] == pytest.approx([0.1, 0.002])
+        assert out["force"][2] is None
+        db = tmp_path / "tcp.db"
+        assert run(["rig", "run", "step", "--port", sim.url, "--db", str(db), "--max-kpa",
+                    "10", "--dwell-s", "0.4", "--calibration", str(cal), "--no-progress",
+                    "--json"]) == 0
+        res = json.loads(capsys.readouterr().out)
+    assert res["exit_status"] == "success" and res["gaps"] == 0
+    reference = res["points"][0]  # 0 kPa: straight
+    assert abs(reference["alpha_deg"]) < 0.15  # bias removed (uncalibrated: up to ~0.3 deg)
+    assert reference["length_mm"] == pytest.approx(75.0, abs=3.0)  # 3 mm sensor resolution
+    with RunDatabase(db) as d:
+        stored = d.run(res["run_id"])["calibration"]
+    assert stored["force"][0]["coefficients"] == pytest.approx([0.1, 0.002])

@@ -62,8 +62,8 @@ class SimProcess:
             except json.JSONDecodeError:
                 self.events.append({"text": line})
 
-    def stop(self) -> dict:
-        self.proc.send_signal(signal.SIGTERM)
+    def stop(self, signum: int = signal.SIGTERM) -> dict:
+        self.proc.send_signal(signum)
         out, _ = self.proc.communicate(timeout=20)
         self._reader.join(timeout=5)
         assert self.proc.returncode == 0, out
@@ -146,12 +146,13 @@ def test_pty_exchange_hello_set_pressure_samples(tmp_path):
         assert len(samples) >= 1800  # 1 kHz for 2 s
         stamps = [f.t_us for f, _ in host.messages(m.Sample)]
         assert {b - a for a, b in itertools.pairwise(stamps)} == {1000}
-        assert samples[-1].pressure_kpa[0] == pytest.approx(30.0 * 0.975, abs=1.0)
-        assert samples[-1].pressure_kpa[1] == pytest.approx(10.0 * 0.975, abs=0.5)
+        # The PI integral removes the valve gain error (gains in [0.95, 1]).
+        assert samples[-1].pressure_kpa[0] == pytest.approx(30.0, abs=0.5)
+        assert samples[-1].pressure_kpa[1] == pytest.approx(10.0, abs=0.5)
         sent = host.seq
         host.close()
     finally:
-        summary = sim.stop()
+        summary = sim.stop(signal.SIGINT)  # Ctrl-C stops it cleanly, with its summary
     assert summary["host_frames_received"] == sent
     assert summary["host_frame_errors"] == 0
     assert summary["lost_frames_injected"] == 0
@@ -172,7 +173,10 @@ def test_fault_scenario_loses_exactly_the_injected_frames(tmp_path):
     injected = set()
     for e in sim.faults("drop") + sim.faults("corrupt"):
         injected.add(e["seq"])
-    (disconnect,) = sim.faults("disconnect")
+    disconnects = sim.faults("disconnect")
+    other_events = [e for e in sim.events if e.get("kind") not in ("drop", "corrupt")]
+    assert len(disconnects) == 1, other_events
+    disconnect = disconnects[0]
     injected |= set(disconnect["lost_seqs"])
     assert disconnect["lost_frames"] >= 150  # 0.4 s at 500 Hz + the cut-off queue
     received = {f.seq for f in host.frames}
@@ -182,7 +186,9 @@ def test_fault_scenario_loses_exactly_the_injected_frames(tmp_path):
     assert summary["faults_injected"]["stall"] == 1
     # The stall held the heartbeats: the device vented 500 ms after the last one it got.
     lost = [msg for _, msg in host.messages(m.Fault) if msg.code == wire.FAULT_HEARTBEAT_LOST]
-    assert lost and all(500.0 <= f.value <= 503.0 for f in lost)
+    # Wall-clock run on a shared CPU: allow 20 ms of scheduling delay (the exact 500-501 ms
+    # bound is tested on the virtual clock in test_firmware.py).
+    assert lost and all(500.0 <= f.value <= 520.0 for f in lost)
     vented_after = [
         s for f, s in host.messages(m.Sample) if s.status_bits & wire.STATUS_HEARTBEAT_LOST
     ]
@@ -224,3 +230,22 @@ def test_tcp_endpoint_and_in_process_cli(tmp_path, capsys):
     assert not (tmp_path / "p").exists()  # the port file goes away with the simulator
     assert run(["rig", "simulate", "--tcp", "70000"]) == 2
     assert "--tcp = 70000 is not allowed" in capsys.readouterr().err
+
+
+def test_cli_with_a_response_table_and_a_bad_one(tmp_path, capsys):
+    from validation.cli import run
+
+    table = tmp_path / "table.csv"
+    table.write_text(
+        "p0_kpa,p1_kpa,p2_kpa,alpha_deg,theta_deg,length_mm\n0,0,0,0,0,75\n40,0,0,60,0,105\n"
+    )
+    code = run(["rig", "simulate", "--port-file", str(tmp_path / "p"), "--response-table",
+                str(table), "--duration-s", "0.2", "--json"])
+    assert code == 0
+    assert json.loads(capsys.readouterr().out)["response"] == str(table)
+    table.write_text("p0_kpa,alpha_deg\n0,0\n")
+    code = run(["rig", "simulate", "--port-file", str(tmp_path / "p"), "--response-table",
+                str(table)])
+    assert code == 2
+    assert "missing column(s) ['p1_kpa', 'p2_kpa'" in capsys.readouterr().err
+    assert not (tmp_path / "p").exists()  # refused before anything was opened

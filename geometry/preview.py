@@ -1,0 +1,39 @@
+"""PNG preview of the built solids, rendered off-screen with pyvista (no display needed)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+#: Colour per physical volume group.
+COLOURS = {
+    "silicone": "#f2b880",
+    "coil": "#5a5a6e",
+    "platform_fixed": "#7fa7c9",
+    "platform_moving": "#9fc7a9",
+}
+
+
+def render_preview(stl_parts: list[dict], path: str | Path, size_px: int = 900) -> str:
+    """Render the STL parts (``[{"name", "path"}, ...]``) into one PNG; return its path.
+
+    The silicone is drawn translucent so the embedded coil and the cavities show through.
+    """
+    import pyvista as pv
+
+    plotter = pv.Plotter(off_screen=True, window_size=(size_px, size_px))
+    plotter.set_background("white")
+    for part in stl_parts:
+        surf = pv.read(part["path"])
+        opacity = 0.35 if part["name"] == "silicone" else 1.0
+        plotter.add_mesh(
+            surf, color=COLOURS.get(part["name"], "#cccccc"), opacity=opacity,
+            smooth_shading=False, label=part["name"],
+        )
+    plotter.add_legend(bcolor="white", size=(0.22, 0.12))
+    plotter.view_isometric()
+    plotter.camera.elevation = -10
+    out = Path(path)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    plotter.screenshot(str(out))
+    plotter.close()
+    return str(out)
