@@ -70,6 +70,7 @@ def pasoro_inflation(kind: str, size_mm: float, pressure_kpa: float, steps: int 
         "dofs": int(result["dofs"]),
         "newton_iterations": int(result["newton_iterations_total"]),
         "wall_s": wall,
+        "solve_s": float(result["solve_s"]),
         "converged": bool(result["converged"]),
         "inner_stretch": err["fe"],
         "error": err["abs_error"],
@@ -193,8 +194,10 @@ def felupe_cylinder(n_radial: int, n_theta: int, steps: int = 5) -> dict:
         solver = "pypardiso spsolve"
     except ImportError:
         pass
+    solve_start = time.perf_counter()
     fem.Job(steps=[step], plugins=[count]).evaluate(**kwargs)
     wall = time.perf_counter() - start
+    solve = time.perf_counter() - solve_start
     order = np.argsort(t[inner])
     x = mesh.points[inner][order] + field[0].values[inner][order]
     area = cavity_area_quadratic_arc(x)
@@ -207,6 +210,7 @@ def felupe_cylinder(n_radial: int, n_theta: int, steps: int = 5) -> dict:
         "dofs": int(sum(f.values.size for f in field.fields)),
         "newton_iterations": int(sum(iterations)),
         "wall_s": wall,
+        "solve_s": solve,
         "converged": True,
         "inner_stretch": stretch,
         "error": abs(stretch - exact),
@@ -234,14 +238,17 @@ def interleaved_wall_times(
 
     Returns per code the minimum and the median wall time (s) and all samples.
     """
-    samples: dict[str, list[float]] = {name: [] for name in runs}
+    samples: dict[str, list[dict]] = {name: [] for name in runs}
     for _ in range(repeats):
         for name, run in runs.items():
-            samples[name].append(run()["wall_s"])
-    return {
-        name: {"min_s": min(v), "median_s": float(np.median(v)), "all_s": v}
-        for name, v in samples.items()
-    }
+            samples[name].append(run())
+    out = {}
+    for name, results in samples.items():
+        wall = [r["wall_s"] for r in results]
+        solve = [r["solve_s"] for r in results]
+        out[name] = {"min_s": min(wall), "median_s": float(np.median(wall)), "all_s": wall,
+                     "solve_min_s": min(solve), "solve_median_s": float(np.median(solve))}
+    return out
 
 
 def observed_order(h: list[float], errors: list[float]) -> float:
@@ -296,10 +303,12 @@ def format_table(result: dict) -> str:
         if pick:
             lines.append(f"{name:8} {pick['dofs']:7d} {pick['newton_iterations']:6d} "
                          f"{pick['wall_s']:8.2f} {pick['error']:9.2e}  {pick['linear_solver']}")
-    ratio = result["cylinder"].get("wall_ratio_pasoro_over_felupe")
+    cyl = result["cylinder"]
+    ratio = cyl.get("wall_ratio_pasoro_over_felupe")
     if ratio is not None:
         lines.append(f"ratio pasoro/FElupe wall time: {ratio:.3f} (fastest of interleaved "
-                     f"runs; medians: {result['cylinder']['wall_ratio_median']:.3f})")
+                     f"runs; medians: {cyl['wall_ratio_median']:.3f}); solve only (no "
+                     f"meshing): {cyl['solve_ratio_pasoro_over_felupe']:.3f}")
     else:
         lines.append(f"FElupe: {result['cylinder'].get('felupe_skipped')}")
     for study in result.get("convergence", {}).values():
@@ -358,6 +367,9 @@ def run_benchmark(quick: bool = False, progress: bool = True) -> dict:
             times["pasoro"]["min_s"] / times["felupe"]["min_s"]
         )
         cylinder["wall_ratio_median"] = times["pasoro"]["median_s"] / times["felupe"]["median_s"]
+        cylinder["solve_ratio_pasoro_over_felupe"] = (
+            times["pasoro"]["solve_min_s"] / times["felupe"]["solve_min_s"]
+        )
     else:
         cylinder["felupe_skipped"] = reason
         say(reason)

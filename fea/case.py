@@ -28,7 +28,8 @@ x and y for equibiaxial, applied through prescribed displacements of the faces).
 ``mesh``: ``file = "robot.msh"`` (relative to the case file), ``analysis = "3d" |
 "plane_strain" | "axisymmetric"``; loads are ``[[load.cavity]]`` tables (``boundary``,
 ``pressure_kpa``) and supports ``[[constraint]]`` tables (``kind = "fixed"`` with
-``boundary``, ``components = ["x", "y", "z"]``, ``displacement_mm``; or ``kind =
+``boundary``, ``components`` (default: all; 3D ``x y z``, plane strain ``x y``, axisymmetric
+``r z``), ``displacement_mm``; or ``kind =
 "rotation"`` with ``boundary``, ``axis``, ``point_mm``, ``angle_deg``); per-subdomain
 materials as ``[material.subdomain.<name>]`` tables overriding ``[material]``.
 
@@ -48,7 +49,12 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 from fea.materials import LinearElasticMaterial, Material, YeohMaterial
 
 GeometryKind = Literal["thick_cylinder", "thick_sphere", "block", "mesh"]
-COMPONENTS = {"x": 0, "y": 1, "z": 2, "r": 0}
+#: Displacement component names per analysis (axisymmetric: x = r, y = z).
+COMPONENTS: dict[str, dict[str, int]] = {
+    "3d": {"x": 0, "y": 1, "z": 2},
+    "plane_strain": {"x": 0, "y": 1},
+    "axisymmetric": {"r": 0, "z": 1, "x": 0, "y": 1},
+}
 
 
 class _Strict(BaseModel):
@@ -163,7 +169,7 @@ class LoadSpec(_Strict):
 class FixedConstraint(_Strict):
     kind: Literal["fixed"] = "fixed"
     boundary: str
-    components: list[Literal["x", "y", "z", "r"]] = Field(default_factory=lambda: ["x", "y", "z"])
+    components: list[Literal["x", "y", "z", "r"]] | None = None  # None: all of the analysis
     displacement_mm: Annotated[float, Field(allow_inf_nan=False)] = 0.0
 
 
@@ -236,9 +242,9 @@ class Case(_Strict):
                 )
             if self.load.cavity is not None:
                 raise _KeyError("cavity", "[...]", "only for geometry.kind = 'mesh'", "load")
-        if kind in ("thick_cylinder", "thick_sphere"):
-            if self.load.cavity_pressure_kpa is None:
-                raise _KeyError("cavity_pressure_kpa", None, f"required for {kind}", "load")
+        if kind in ("thick_cylinder", "thick_sphere") and self.load.cavity_pressure_kpa is None:
+            raise _KeyError("cavity_pressure_kpa", None, f"required for {kind}", "load")
+        if kind != "block":
             for key in ("mode", "stretch"):
                 if getattr(self.load, key) is not None:
                     raise _KeyError(key, getattr(self.load, key), "only for 'block'", "load")

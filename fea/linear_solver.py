@@ -35,13 +35,6 @@ class SparsePattern:
     on node pairs (``np.unique`` on ~10x fewer keys than dof pairs), and the CSR position of
     every value is arithmetic. ``csr_data(values)`` then sums the values (a list, one array per
     block, in order) into CSR data with one ``bincount`` per iteration.
-
-    Symmetric storage (``enable_symmetric``, once the tangent is known to be symmetric): only
-    what the upper triangle needs is summed, about half of the values: blocks of kind "sym"
-    (symmetric element matrices on one node list) contribute their local upper triangles,
-    "upper" blocks everything, "lower" blocks nothing (pass None), "general" blocks the entries
-    on or above the diagonal; the lower triangle is then mirrored, so the full matrix stays
-    available.
     """
 
     def __init__(
@@ -49,12 +42,7 @@ class SparsePattern:
         blocks: list[tuple[np.ndarray, int, np.ndarray, int]],
         node_start: np.ndarray,
         node_size: np.ndarray,
-        kinds: list[str] | None = None,
     ) -> None:
-        self.kinds = kinds or ["general"] * len(blocks)
-        self.shapes = [(rn.shape[0], rn.shape[1] * bs_r, cn.shape[1] * bs_c)
-                       for rn, bs_r, cn, bs_c in blocks]
-        self.symmetric = False
         nn = node_size.size
         n = int(node_start[-1] + node_size[-1])
         keys = []
@@ -88,6 +76,8 @@ class SparsePattern:
         self.col = col
         self.row = np.repeat(np.arange(n, dtype=np.int64), np.diff(self.indptr))
         # value positions, block by block, in the (e, ra, bs_r, cb, bs_c) layout
+        self.block_start = []  # offset of each block's first value in ``position``
+        self.block_stride = []  # values per element of each block
         positions = []
         at = 0
         for (rn, bs_r, cn, bs_c), k in zip(blocks, keys, strict=True):
@@ -98,60 +88,34 @@ class SparsePattern:
                    + np.arange(bs_r)[None, None, :, None, None] * L
                    + np.arange(bs_c)[None, None, None, None, :])
             positions.append(pos.ravel())
+            self.block_start.append(sum(q.size for q in positions[:-1]))
+            self.block_stride.append(pos[0].size)
         self.position = np.concatenate(positions)
 
-    def csr_data(self, values: list[np.ndarray | None]) -> np.ndarray:
-        """CSR data from the per-block values (full, or symmetric storage once enabled)."""
-        if not self.symmetric:
-            return np.bincount(self.position, weights=np.concatenate(
-                [v.ravel() for v in values]), minlength=self.nnz)
-        kept = []
-        for v, (how, sel), (ne, _, _) in zip(values, self._select, self.shapes, strict=True):
-            if how == "cols":
-                kept.append(v.reshape(ne, -1)[:, sel].ravel())
-            elif how == "mask":
-                kept.append(v.ravel()[sel])
-            elif how == "all":
-                kept.append(v.ravel())
-        data = np.bincount(self._upper_position, weights=np.concatenate(kept),
-                           minlength=self.nnz)
-        data[self._lower] = data[self._transpose[self._lower]]
-        return data
+    def positions(self, blocks: list[int], e0: int = 0, e1: int | None = None) -> np.ndarray:
+        """Value positions of elements e0..e1 of the given blocks, concatenated in order."""
+        out = []
+        for b in blocks:
+            start, stride = self.block_start[b], self.block_stride[b]
+            end = (self.block_start[b + 1] if b + 1 < len(self.block_start)
+                   else self.position.size)
+            stop = end if e1 is None else start + e1 * stride
+            out.append(self.position[start + e0 * stride : stop])
+        return np.concatenate(out) if out else np.zeros(0, dtype=np.int64)
 
-    def enable_symmetric(self) -> None:
-        """Switch ``csr_data`` to symmetric storage (the pattern is structurally symmetric)."""
-        n = self.n
-        keys = self.row * n + self.col
-        transpose = np.searchsorted(keys, self.col.astype(np.int64) * n + self.row)
-        if not np.array_equal(keys[transpose], self.col.astype(np.int64) * n + self.row):
-            raise RuntimeError("sparse pattern is not structurally symmetric")
-        self._transpose = transpose
-        self._lower = np.flatnonzero(self.row > self.col)
-        upper, select = [], []
-        at = 0
-        for kind, (ne, nr, nc) in zip(self.kinds, self.shapes, strict=True):
-            pos = self.position[at : at + ne * nr * nc].reshape(ne, nr * nc)
-            at += ne * nr * nc
-            if kind == "sym":
-                sel = np.flatnonzero(np.triu(np.ones((nr, nc), dtype=bool)).ravel())
-                p = pos[:, sel].ravel()
-                p = np.where(self.row[p] <= self.col[p], p, transpose[p])
-                select.append(("cols", sel))
-            elif kind == "upper":
-                p = pos.ravel()
-                select.append(("all", None))
-            elif kind == "lower":
-                p = pos[:0].ravel()
-                select.append(("skip", None))
-            else:
-                flat = pos.ravel()
-                mask = self.row[flat] <= self.col[flat]
-                p = flat[mask]
-                select.append(("mask", mask))
-            upper.append(p)
-        self._upper_position = np.concatenate(upper)
-        self._select = select
-        self.symmetric = True
+    def partial_data(self, positions: np.ndarray, values: list[np.ndarray]) -> np.ndarray:
+        """CSR data of some blocks' values (``positions`` from ``positions``)."""
+        return np.bincount(positions, weights=np.concatenate([v.ravel() for v in values]),
+                           minlength=self.nnz)
+
+    def csr_data(self, values: list[np.ndarray]) -> np.ndarray:
+        """CSR data from the per-block values (in the blocks' order and layout).
+
+        (Summing only the upper triangle for the symmetric solver and mirroring was measured:
+        no faster, since the element-ordered bincount already has good locality.)
+        """
+        return np.bincount(self.position, weights=np.concatenate(
+            [v.ravel() for v in values]), minlength=self.nnz)
 
     def block(self, row_map: np.ndarray, col_map: np.ndarray, upper: bool = False) -> SubPattern:
         """Sub-matrix of rows/cols with ``map >= 0`` (map = new index, -1 = dropped)."""

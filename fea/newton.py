@@ -118,8 +118,6 @@ class NewtonSolver:
             self.ff = s.pattern.block(s.free_map, s.free_map, upper=symmetric and
                                       self.kind == "pardiso")
             self.solver = DirectSolver(self.kind, symmetric)
-            if symmetric:
-                s.pattern.enable_symmetric()  # later tangents: ~half the values summed
         return self.solver
 
     def _linear_solve(self, data: np.ndarray, rhs: np.ndarray) -> np.ndarray:
@@ -276,7 +274,7 @@ class NewtonSolver:
                     x, t = out.x, t_new
                     result = self._step_result(out, t)
                     steps.append(result)
-                    bar.update(t, len(steps), out.iterations)
+                    bar.update(t, len(steps), out.iterations, self.timings, total_iterations)
                     if on_step is not None:
                         on_step(result)
                     if out.iterations <= EASY_ITERATIONS:
@@ -340,25 +338,29 @@ class _Progress:
         from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
         self._bar = Progress(
-            TextColumn("[bold]solve[/] {task.fields[dofs]} DOFs"),
-            BarColumn(),
-            TextColumn("t = {task.completed:.3f}"),
-            TextColumn("step {task.fields[step]} ({task.fields[it]} it)"),
-            TextColumn("{task.fields[rate]}"),
+            TextColumn("solve {task.fields[dofs]} DOFs"),
+            BarColumn(bar_width=12),
+            TextColumn("t={task.completed:.3f} step {task.fields[step]} ({task.fields[it]} it)"),
+            TextColumn("{task.fields[rate]} {task.fields[per_it]}"),
             TimeElapsedColumn(),
             console=Console(file=sys.stderr),
             transient=False,
         )
         self._bar.start()
         self._t0 = time.perf_counter()
-        self._task = self._bar.add_task("solve", total=1.0, dofs=dofs, step=0, it=0, rate="")
+        self._task = self._bar.add_task("solve", total=1.0, dofs=dofs, step=0, it=0, rate="",
+                                        per_it="")
 
-    def update(self, t: float, step: int, iterations: int) -> None:
+    def update(self, t: float, step: int, iterations: int, timings: Timings,
+               total_iterations: int) -> None:
         if self._bar is None:
             return
         rate = step / max(time.perf_counter() - self._t0, 1e-9)
+        n = max(total_iterations, 1)
+        per_it = (f"asm {(timings.assembly_s + timings.residual_s) / n:.2f} "
+                  f"lin {timings.linear_solve_s / n:.2f} s/it")
         self._bar.update(self._task, completed=t, step=step, it=iterations,
-                         rate=f"{rate:.2f} steps/s")
+                         rate=f"{rate:.1f} step/s", per_it=per_it)
 
     def close(self) -> None:
         if self._bar is not None:

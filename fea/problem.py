@@ -149,14 +149,18 @@ def solve(
 def enclosed_volume(
     region: Region, boundary: str, u: np.ndarray | None, basis_u: skfem.CellBasis
 ) -> float:
-    """Volume (mm^3) enclosed by a boundary surface together with symmetry planes through the
-    origin, on the deformed configuration x = X + u (``u=None``: undeformed).
+    """Volume (mm^3) enclosed by a boundary surface on the deformed configuration x = X + u
+    (``u=None``: undeformed), by the divergence theorem with n the solid's outward normal (so
+    the cavity's outward normal is -n):
 
-    3D: V = -(1/3) integral x . n da, plane strain (area per unit thickness, mm^2):
-    A = -(1/2) integral x . n da, axisymmetric (full 360 degrees): V = -integral pi r^2 n_r
-    dz-weighted, i.e. V = -pi integral r^2 n_r ds. n is the outward normal of the SOLID, so the
-    cavity's outward normal is -n (hence the signs). Symmetry planes through the origin
-    contribute nothing because x . n = 0 there (and r = 0 on the axis).
+    * 3D: V = -1/3 integral x . n da, closed by symmetry planes through the origin;
+    * plane strain: A = -1/2 integral x . n da (mm^2 per unit thickness), closed by symmetry
+      lines through the origin;
+    * axisymmetric (full 360 degrees): V = -integral pi r^2 n_r ds over the meridian, closed by
+      the axis and any planes z = const.
+
+    The closing planes contribute nothing (x . n = 0, resp. n_r = 0 or r = 0 there). Tested on
+    a ball, a quarter disc and a hemisphere, and against integral J dV on deformed meshes.
     """
     from fea.pressure import cavity_volume
 

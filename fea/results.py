@@ -5,9 +5,9 @@ the mixed formulation's P1 field, or ``-K (J-1)`` for the displacement formulati
 Cauchy stress (MPa, 9 components row-major) and von Mises stress (MPa), all as values at the
 quadratic mesh's nodes (vertices + mid-edge nodes), so ParaView reads them on ``tetra10`` /
 ``triangle6`` cells. Stresses live at quadrature points; they reach the nodes by an L2
-projection onto the continuous P2 (P1 for linear meshes) space, with a quadrature exact for
-the mass matrix (tetrahedra: order 4; DESIGN.md's negative weights are harmless here because
-the rule integrates the mass matrix exactly).
+projection onto the continuous P2 (P1 for linear meshes) space, with a quadrature of order
+2p that integrates the mass matrix exactly on straight elements (tetrahedra: order 4;
+DESIGN.md's negative weights are harmless here: the projection only needs that exactness).
 
 Files (``write_results``): ``step_###.vtu`` per step (meshio, VTK quadratic cells; scikit-fem's
 P2 node order is VTK's, see ``fea.mesh_io``), ``results.pvd`` (ParaView time series, time =
@@ -156,7 +156,8 @@ def to_meshio(solution: Solution, point_data: dict[str, np.ndarray]):
     points = np.zeros((mesh.doflocs.shape[1], 3))
     points[:, : mesh.doflocs.shape[0]] = mesh.doflocs.T
     cell_type = _CELL_TYPES[type(mesh).__name__]
-    cells = np.asarray(mesh.dofs.element_dofs.T if "2" in type(mesh).__name__ else mesh.t.T)
+    quadratic = cell_type in ("tetra10", "triangle6")  # nodes = P2 DOFs, in VTK order
+    cells = np.asarray(mesh.dofs.element_dofs.T if quadratic else mesh.t.T)
     return meshio.Mesh(points, [(cell_type, cells)], point_data=point_data)
 
 
@@ -209,8 +210,11 @@ def write_results(
     every_step: bool = True,
     vtu: bool = True,
     png: bool = True,
+    progress: bool = False,
 ) -> dict[str, Any]:
     """Write VTU per step (or the last), the PVD series, ``summary.json`` and the PNG.
+
+    ``progress``: a rich progress bar on stderr (steps written, rate).
 
     Returns ``{"files": [...], "png_error": str | None}``; a failing render (no GL runtime)
     is reported, not raised, so the numbers are never lost to a missing display stack.
@@ -219,16 +223,31 @@ def write_results(
     out.mkdir(parents=True, exist_ok=True)
     files: list[str] = []
     png_error = None
-    steps = solution.steps if every_step else solution.steps[-1:]
+    numbered = list(enumerate(solution.steps, start=1))
+    steps = numbered if every_step else numbered[-1:]
     if vtu and steps:
+        from rich.console import Console
+        from rich.progress import (
+            BarColumn,
+            MofNCompleteColumn,
+            Progress,
+            TextColumn,
+            TimeElapsedColumn,
+        )
+
         projector = NodalProjector.for_solution(solution)
         entries = []
-        for step in steps:
-            index = solution.steps.index(step) + 1
-            name = f"step_{index:03d}.vtu"
-            to_meshio(solution, nodal_fields(solution, projector, step)).write(out / name)
-            entries.append((step.load_factor, name))
-            files.append(str(out / name))
+        bar = Progress(TextColumn("write VTU"), BarColumn(), MofNCompleteColumn(),
+                       TimeElapsedColumn(), console=Console(stderr=True),
+                       disable=not progress, transient=True)
+        with bar:
+            task = bar.add_task("vtu", total=len(steps))
+            for index, step in steps:
+                name = f"step_{index:03d}.vtu"
+                to_meshio(solution, nodal_fields(solution, projector, step)).write(out / name)
+                entries.append((step.load_factor, name))
+                files.append(str(out / name))
+                bar.advance(task)
         _write_pvd(out / "results.pvd", entries)
         files.append(str(out / "results.pvd"))
         if png:
@@ -239,8 +258,14 @@ def write_results(
                 png_error = f"{type(exc).__name__}: {exc}"
     summary_path = out / "summary.json"
     files.append(str(summary_path))
-    summary_path.write_text(json.dumps(_jsonable({**summary, "files": files}), indent=2))
+    write_summary(summary_path, {**summary, "files": files})
     return {"files": files, "png_error": png_error}
+
+
+def write_summary(path: Path, summary: dict[str, Any]) -> None:
+    """The run's summary as strict JSON (numpy values converted, non-finite -> null)."""
+    clean = {k: v for k, v in summary.items() if not k.startswith("_")}
+    Path(path).write_text(json.dumps(_jsonable(clean), indent=2), encoding="utf-8")
 
 
 def _jsonable(value: Any) -> Any:

@@ -76,18 +76,22 @@ def build_problem(case: Case, region: Region) -> Problem:
     elif kind == "block":
         constraints = list(_block_supports(case))
     else:
+        dim = 3 if region.analysis == "3d" else 2
         for i, cavity in enumerate(case.load.cavity or []):
             _check_boundary(region, cavity.boundary, f"load.cavity[{i}].boundary")
             loads.append(Pressure(cavity.boundary, cavity.pressure_kpa / 1000.0))
         for i, c in enumerate(case.constraint):
             _check_boundary(region, c.boundary, f"constraint[{i}].boundary")
             if c.kind == "fixed":
-                comps = tuple(sorted({COMPONENTS[x] for x in c.components}))
-                if region.analysis != "3d" and max(comps) > 1:
+                names = COMPONENTS[region.analysis]
+                wanted = c.components if c.components is not None else list(names)[:dim]
+                unknown = [x for x in wanted if x not in names]
+                if unknown:
                     raise ValueError(
-                        f"constraint[{i}].components = {c.components} is not allowed: a 2D "
-                        "analysis has components x, y (r, z) only"
+                        f"constraint[{i}].components = {c.components} is not allowed: a "
+                        f"{region.analysis} analysis has components {sorted(names)}"
                     )
+                comps = tuple(sorted({names[x] for x in wanted}))
                 constraints.append(Fixed(c.boundary, comps, c.displacement_mm))
             else:
                 constraints.append(
@@ -253,13 +257,17 @@ def run_case(
     if out_dir is not None:
         written = write_results(
             solution, out_dir, summary, every_step=case.output.every_step,
-            vtu=case.output.vtu, png=case.output.png,
+            vtu=case.output.vtu, png=case.output.png, progress=progress,
         )
         files = ([str(mesh_path)] if mesh_path else []) + written["files"]
         if written["png_error"]:
             summary["png_error"] = written["png_error"]
     summary["files"] = files
     summary["wall_s"] = time.perf_counter() - start
+    if out_dir is not None:
+        from fea.results import write_summary
+
+        write_summary(Path(out_dir) / "summary.json", summary)  # again, now with wall_s
     if not solution.converged:
         summary["_exit_code"] = 1
     return summary

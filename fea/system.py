@@ -12,12 +12,16 @@ negative weights), triangles 4 (6 points).
 
 from __future__ import annotations
 
+import itertools
+import os
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
 import skfem
 
 from fea.constitution import (
+    MaterialFields,
     invariants,
     material_fields,
     pressure_coupling,
@@ -39,6 +43,39 @@ from fea.problem import Fixed, Pressure, Problem, Region, Rotation
 from fea.volume_control import VolumeRamp, border_values
 
 DEFAULT_INTORDER = {2: 4, 3: 2}
+#: threads for the cell assembly (numpy's kernels release the GIL) and the mesh size from which
+#: they are used
+WORKERS = max(1, min(4, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity")
+                     else (os.cpu_count() or 1)))
+PARALLEL_MIN_ELEMENTS = 2000
+_POOL: ThreadPoolExecutor | None = None
+
+
+def _pool() -> ThreadPoolExecutor:
+    global _POOL
+    if _POOL is None:
+        _POOL = ThreadPoolExecutor(max_workers=WORKERS, thread_name_prefix="fea-assembly")
+    return _POOL
+
+
+@dataclass
+class _Chunk:
+    """An element range with views of its point data and its CSR value positions."""
+
+    e0: int
+    e1: int
+    pd: PointData
+    mp: MaterialFields
+    positions: np.ndarray
+
+
+@dataclass
+class _CellTerms:
+    min_det_f: float
+    worst: int
+    r_u: np.ndarray | None
+    r_p: np.ndarray | None
+    data: np.ndarray | None
 
 
 @dataclass
@@ -223,6 +260,10 @@ class System:
             self.n_vc = 1
         self.n = self.n_u + self.n_p + self.n_vc
         self.pattern = self._build_pattern()
+        self.chunks = self._chunks()
+        n_cell_blocks = 4 if self.mixed else 1
+        self.surface_positions = self.pattern.positions(
+            list(range(n_cell_blocks, len(self.pattern.block_start))))
         free = np.ones(self.n, dtype=bool)
         free[self.dirichlet.dofs] = False
         self.free = free
@@ -248,22 +289,18 @@ class System:
         node_size = np.concatenate(node_size).astype(np.int64)
         node_start = np.concatenate(([0], np.cumsum(node_size)[:-1]))
         un = self.cell.dofs[..., 0] // d  # (e, a) displacement nodes
-        # kinds tell the symmetric storage what each block needs (SparsePattern)
-        blocks, kinds = [(un, d, un, d)], ["sym"]
+        blocks = [(un, d, un, d)]
         if self.mixed:
             pn = self.p_dofs - self.n_u + n_nodes_u
             blocks += [(un, d, pn, 1), (pn, 1, un, d), (pn, 1, pn, 1)]
-            kinds += ["upper", "lower", "sym"]
         for pd in self.surfaces.values():
             fn = pd.dofs[..., 0] // d
             blocks.append((fn, d, fn, d))
-            kinds.append("general")  # load stiffness: symmetric only once assembled
         if self.vc is not None:
             fn = self.surfaces[self.vc.boundary].dofs[..., 0] // d
             last = np.full((fn.shape[0], 1), node_size.size - 1)
             blocks += [(fn, d, last, 1), (last, 1, fn, d), (last[:1], 1, last[:1], 1)]
-            kinds += ["upper", "lower", "sym"]
-        return SparsePattern(blocks, node_start, node_size, kinds)
+        return SparsePattern(blocks, node_start, node_size)
 
     # -- evaluation ------------------------------------------------------------------------
     def pressures(self, load_factor: float, x: np.ndarray) -> dict[str, float]:
@@ -273,44 +310,75 @@ class System:
             out[self.vc.boundary] = float(x[-1])
         return out
 
-    def evaluate(self, x: np.ndarray, load_factor: float, tangent: bool) -> Evaluation:
-        """Residual (and tangent values) at x; ``min_det_f <= 0`` flags an inverted element."""
-        u = x[: self.n_u]
-        cell, mp = self.cell, self.mp
-        F = deformation_gradient(cell, u)
+    def _chunks(self) -> list[_Chunk]:
+        """Element ranges evaluated in parallel threads (numpy releases the GIL)."""
+        ne = self.region.mesh.nelements
+        count = WORKERS if ne >= PARALLEL_MIN_ELEMENTS else 1
+        edges = np.linspace(0, ne, count + 1).astype(int)
+        cell_blocks = [0, 1, 2, 3] if self.mixed else [0]
+        chunks = []
+        for e0, e1 in itertools.pairwise(edges):
+            c = self.cell
+            pd = PointData(c.grad[e0:e1], c.value[e0:e1],
+                           None if c.hoop is None else c.hoop[e0:e1], c.weight[e0:e1],
+                           c.dofs[e0:e1], c.X[e0:e1], None)
+            mp = MaterialFields(*(a[e0:e1] for a in (self.mp.c10, self.mp.c20, self.mp.c30,
+                                                     self.mp.inv_bulk)))
+            chunks.append(_Chunk(e0, e1, pd, mp, self.pattern.positions(cell_blocks, e0, e1)))
+        return chunks
+
+    def _cell_terms(self, x: np.ndarray, ch: _Chunk, tangent: bool) -> _CellTerms:
+        """Element residuals and tangent data of one element range."""
+        cell, mp = ch.pd, ch.mp
+        F = deformation_gradient(cell, x[: self.n_u])
         kin = invariants(F)
         J = kin[0]
         worst = int(np.argmin(J.min(axis=1)))
         min_det_f = float(J[worst].min())
         if not (min_det_f > 0.0 and np.isfinite(F).all()):
-            return Evaluation(np.full(self.n, np.nan), None, min_det_f, worst, np.nan, {})
+            return _CellTerms(min_det_f, ch.e0 + worst, None, None, None)
         _, P, A = yeoh_isochoric(F, mp.c10, mp.c20, mp.c30, tangent, kinematics=kin)
-        residual = np.zeros(self.n)
-        values: list[np.ndarray | None] = []
-        sym = self.pattern.symmetric
-        lu = self._local_u(cell)
+        r_p = None
+        values: list[np.ndarray] = []
         if self.mixed:
-            p = np.einsum("em,eqm->eq", x[self.p_dofs], self.psi)
+            psi = self.psi[ch.e0 : ch.e1]
+            p = np.einsum("em,eqm->eq", x[self.p_dofs[ch.e0 : ch.e1]], psi)
             _, Pp, vol_terms, dPdp = pressure_coupling(F, p, kinematics=kin)
             P = P + Pp
-            wpsi = self.psi * cell.weight[..., None]
+            wpsi = psi * cell.weight[..., None]
             r_p = np.einsum("eq,eqm->em", -(J - 1.0) - p * mp.inv_bulk, wpsi)
-            residual += np.bincount(self.p_dofs.ravel(), r_p.ravel(), minlength=self.n)
         else:
-            bulk = 1.0 / mp.inv_bulk
-            _, Pv, vol_terms = volumetric_penalty(F, bulk, kinematics=kin)
+            _, Pv, vol_terms = volumetric_penalty(F, 1.0 / mp.inv_bulk, kinematics=kin)
             P = P + Pv
         r_u = integrate(cell, virtual_contract(cell, P))
-        residual += np.bincount(lu.ravel(), r_u.ravel(), minlength=self.n)
+        data = None
         if tangent:
             values.append(element_stiffness(cell, A.add(*vol_terms)))
             if self.mixed:
                 K_up = np.einsum("eqac,eqm->eacm", virtual_contract(cell, dPdp), wpsi)
                 K_up = K_up.reshape(K_up.shape[0], -1, K_up.shape[-1])
-                values.append(K_up)
-                values.append(None if sym else K_up.transpose(0, 2, 1))
-                K_pp = -np.einsum("eqm,eqn,e->emn", wpsi, self.psi, self.mf.inv_bulk)
-                values.append(K_pp)
+                K_pp = -np.einsum("eqm,eqn,e->emn", wpsi, psi, mp.inv_bulk[:, 0])
+                values += [K_up, K_up.transpose(0, 2, 1), K_pp]
+            data = self.pattern.partial_data(ch.positions, values)
+        return _CellTerms(min_det_f, ch.e0 + worst, r_u, r_p, data)
+
+    def evaluate(self, x: np.ndarray, load_factor: float, tangent: bool) -> Evaluation:
+        """Residual (and tangent values) at x; ``min_det_f <= 0`` flags an inverted element."""
+        u = x[: self.n_u]
+        if len(self.chunks) > 1:
+            parts = list(_pool().map(lambda ch: self._cell_terms(x, ch, tangent), self.chunks))
+        else:
+            parts = [self._cell_terms(x, self.chunks[0], tangent)]
+        bad = min(parts, key=lambda t: t.min_det_f)
+        if not all(t.r_u is not None for t in parts):
+            return Evaluation(np.full(self.n, np.nan), None, bad.min_det_f, bad.worst, np.nan, {})
+        residual = np.bincount(self._local_u(self.cell).ravel(),
+                               np.concatenate([t.r_u for t in parts]).ravel(), minlength=self.n)
+        if self.mixed:
+            residual += np.bincount(self.p_dofs.ravel(),
+                                    np.concatenate([t.r_p for t in parts]).ravel(),
+                                    minlength=self.n)
+        values: list[np.ndarray] = []
         # surfaces
         pressures = self.pressures(load_factor, x)
         f_ext = np.zeros(self.n_u)
@@ -331,6 +399,11 @@ class System:
         if self.vc is not None:
             residual[-1] = self.ramp.target(load_factor) - volumes[vc_name]
             if tangent:
-                values += border_values(vc_terms.load, None if sym else vc_terms.volume_gradient)
-        data = self.pattern.csr_data(values) if tangent else None
-        return Evaluation(residual, data, min_det_f, worst, float(np.linalg.norm(f_ext)), volumes)
+                values += border_values(vc_terms.load, vc_terms.volume_gradient)
+        data = None
+        if tangent:
+            data = sum(t.data for t in parts)
+            if values:
+                data += self.pattern.partial_data(self.surface_positions, values)
+        return Evaluation(residual, data, bad.min_det_f, bad.worst, float(np.linalg.norm(f_ext)),
+                          volumes)

@@ -44,10 +44,6 @@ class VolumeRamp:
         return self.v0_mm3 + load_factor * (self.target_mm3 - self.v0_mm3)
 
 
-def border_values(
-    load: np.ndarray, volume_gradient: np.ndarray | None
-) -> list[np.ndarray | None]:
-    """Border blocks (``fea.system`` pattern order): f_p column, -dV/du row (None: not
-    needed, symmetric storage), zero corner."""
-    row = None if volume_gradient is None else -volume_gradient.reshape(-1)
-    return [load.reshape(-1), row, np.zeros(1)]
+def border_values(load: np.ndarray, volume_gradient: np.ndarray) -> list[np.ndarray]:
+    """Border blocks (``fea.system`` pattern order): f_p column, -dV/du row, zero corner."""
+    return [load.reshape(-1), -volume_gradient.reshape(-1), np.zeros(1)]

@@ -1,9 +1,9 @@
 """Binary STL of every solid from the meshed gmsh model, via trimesh (mm).
 
 Each physical volume group (``silicone``, ``coil``, ``platform_*``) becomes one STL: the
-boundary triangles of its volumes (the corner nodes of the quadratic surface elements),
-merged into a closed, consistently oriented surface. Watertightness is checked by trimesh,
-not assumed: surfaces of neighbouring volumes only close if gmsh's meshes are conformal.
+faces of its tetrahedra (corner nodes) that belong to one tetrahedron only, oriented outward.
+Watertightness is checked by trimesh, not assumed: a non-conformal mesh would leave
+unmatched interior faces and an open or non-manifold surface.
 """
 
 from __future__ import annotations
@@ -17,24 +17,37 @@ from geometry.solids import BuiltModel
 
 
 def boundary_triangles(volumes: list[int]) -> tuple[np.ndarray, np.ndarray]:
-    """Points (N, 3) and triangles (M, 3) of the outer boundary of the given gmsh volumes."""
+    """Points (N, 3) and outward triangles (M, 3) bounding the tetrahedra of gmsh volumes.
+
+    Faces of the tetrahedra (corner nodes) that occur once are the boundary; each is oriented
+    away from its tetrahedron's fourth vertex. (The surface elements' own orientation was not
+    consistent across gmsh surfaces in the robot: trimesh reported inconsistent winding.)
+    """
     import gmsh
 
-    faces = gmsh.model.getBoundary([(3, v) for v in volumes], combined=True, oriented=True)
-    tris: list[np.ndarray] = []
-    for _, s in faces:
-        types, _, nodes = gmsh.model.mesh.getElements(2, abs(s))
+    tets = []
+    for v in volumes:
+        types, _, nodes = gmsh.model.mesh.getElements(3, v)
         for t, nd in zip(types, nodes, strict=True):
             npe = gmsh.model.mesh.getElementProperties(t)[3]
-            conn = np.asarray(nd, dtype=np.int64).reshape(-1, npe)[:, :3]
-            tris.append(conn[:, ::-1] if s < 0 else conn)
-    conn = np.vstack(tris)
+            tets.append(np.asarray(nd, dtype=np.int64).reshape(-1, npe)[:, :4])
+    tet = np.vstack(tets)
+    local = np.array([[1, 2, 3, 0], [0, 2, 3, 1], [0, 1, 3, 2], [0, 1, 2, 3]])
+    faces = tet[:, local[:, :3]].reshape(-1, 3)
+    opposite = tet[:, local[:, 3]].reshape(-1)
+    _, first, count = np.unique(np.sort(faces, axis=1), axis=0, return_index=True,
+                                return_counts=True)
+    keep = first[count == 1]
+    faces, opposite = faces[keep], opposite[keep]
     tags, coords, _ = gmsh.model.mesh.getNodes()
     index = np.full(int(tags.max()) + 1, -1, dtype=np.int64)
     index[tags.astype(np.int64)] = np.arange(len(tags))
-    used, inverse = np.unique(index[conn], return_inverse=True)
-    pts = coords.reshape(-1, 3)[used]
-    return pts, inverse.reshape(-1, 3)
+    xyz = coords.reshape(-1, 3)
+    a, b, c, o = (xyz[index[x]] for x in (faces[:, 0], faces[:, 1], faces[:, 2], opposite))
+    inward = np.einsum("ij,ij->i", np.cross(b - a, c - a), o - a) > 0
+    faces[inward] = faces[inward][:, ::-1]
+    used, inverse = np.unique(index[faces], return_inverse=True)
+    return xyz[used], inverse.reshape(-1, 3)
 
 
 def export_stl(built: BuiltModel, out_dir: str | Path, prefix: str) -> list[dict[str, Any]]:
@@ -47,8 +60,6 @@ def export_stl(built: BuiltModel, out_dir: str | Path, prefix: str) -> list[dict
     for name, vols in built.volumes.items():
         pts, tris = boundary_triangles(vols)
         tm = trimesh.Trimesh(pts, tris, process=True)
-        if tm.volume < 0:  # gmsh's oriented boundary points inwards for this volume
-            tm.invert()
         path = out / f"{prefix}_{name}.stl"
         tm.export(path, file_type="stl")
         parts.append(

@@ -17,6 +17,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -53,8 +54,6 @@ class MeshReport:
 
 
 def _check_size(size_mm: float) -> float:
-    import math
-
     if isinstance(size_mm, bool) or not isinstance(size_mm, int | float) or not (
         math.isfinite(size_mm) and 0.05 <= size_mm <= 50
     ):
@@ -65,6 +64,7 @@ def _check_size(size_mm: float) -> float:
 #: Default global element size (mm) and elements around the coil wire's circumference.
 DEFAULT_SIZE_MM = 2.5
 WIRE_ELEMENTS = 5
+AXISYM_WIRE_ELEMENTS = 8
 
 
 def apply_mesh_size(
@@ -100,9 +100,15 @@ def apply_mesh_size(
         fld.setAsBackgroundMesh(m)
     gmsh.option.setNumber("Mesh.MeshSizeMax", size)
     gmsh.option.setNumber("Mesh.MeshSizeMin", min(thin, built.wire_diameter_mm / 2) / 2)
-    gmsh.option.setNumber("Mesh.MeshSizeFromCurvature", WIRE_ELEMENTS)
+    if dim == 3:
+        gmsh.option.setNumber("Mesh.MeshSizeFromCurvature", WIRE_ELEMENTS)
+        gmsh.option.setNumber("Mesh.MeshSizeFromPoints", 0)
+    else:
+        # 2D: curvature sizing made gmsh's 1D meshing of this geo model take ~120 s (measured);
+        # the wire circles carry point sizes instead (AXISYM_WIRE_ELEMENTS per circle).
+        gmsh.option.setNumber("Mesh.MeshSizeFromCurvature", 0)
+        gmsh.option.setNumber("Mesh.MeshSizeFromPoints", 1)
     gmsh.option.setNumber("Mesh.MeshSizeExtendFromBoundary", 1)
-    gmsh.option.setNumber("Mesh.MeshSizeFromPoints", 0)
     return thin
 
 
@@ -180,11 +186,12 @@ def build_axisymmetric_model(fae: FAEParameters) -> BuiltModel:
             curves.setdefault(s.name, []).append(line)
     outer = geo.addCurveLoop(loop)
     rw = fau.wire_diameter_mm / 2
+    lc = 2 * math.pi * rw / AXISYM_WIRE_ELEMENTS
     holes, disks = [], []
     for r, z in profile.coil_sections(fau, n):
-        c = geo.addPoint(r, z, 0)
-        p = [geo.addPoint(r + rw * dx, z + rw * dy, 0) for dx, dy in ((1, 0), (0, 1), (-1, 0),
-                                                                         (0, -1))]
+        c = geo.addPoint(r, z, 0, lc)
+        p = [geo.addPoint(r + rw * dx, z + rw * dy, 0, lc)
+             for dx, dy in ((1, 0), (0, 1), (-1, 0), (0, -1))]
         arcs = [geo.addCircleArc(p[i], c, p[(i + 1) % 4]) for i in range(4)]
         cl = geo.addCurveLoop(arcs)
         holes.append(cl)
@@ -231,14 +238,29 @@ def read_skfem(path: str | Path) -> Any:
     is3d = isinstance(mesh, skfem.MeshTet2)
     facet_type = "triangle6" if is3d else "line3"
     nv = 3 if is3d else 2
-    lookup = {tuple(f): i for i, f in enumerate(np.sort(mesh.facets, axis=0).T)}
+    # scikit-fem renumbers a quadratic mesh's vertices to 0..nv-1 in sorted order of the
+    # file's vertex indices (Mesh.__post_init__); map file indices the same way
+    vertices = np.unique(m.cells_dict["tetra10" if is3d else "triangle6"][:, : nv + 1])
+    def keys(f: np.ndarray) -> np.ndarray:  # (k, nv) sorted vertex indices -> one int64
+        k = np.zeros(len(f), dtype=np.int64)
+        for col in range(f.shape[1]):
+            k = k * (1 << 21) + f[:, col].astype(np.int64)
+        return k
+
+    facet_keys = keys(np.sort(mesh.facets, axis=0).T)
+    order = np.argsort(facet_keys)
     boundaries: dict[str, np.ndarray] = {}
     for name, blocks in m.cell_sets_dict.items():
         if facet_type not in blocks or name.startswith("gmsh:"):
             continue
-        corners = np.sort(m.cells_dict[facet_type][blocks[facet_type]][:, :nv], axis=1)
-        idx = [lookup.get(tuple(c), -1) for c in corners]
-        if min(idx, default=0) < 0:
+        corners = m.cells_dict[facet_type][blocks[facet_type]][:, :nv]
+        pos = np.searchsorted(vertices, corners).clip(0, len(vertices) - 1)
+        if not np.all(vertices[pos] == corners):
+            raise RuntimeError(f"boundary '{name}' uses nodes that are not element vertices")
+        want = keys(np.sort(pos, axis=1))
+        at = np.searchsorted(facet_keys, want, sorter=order).clip(0, len(order) - 1)
+        idx = order[at]
+        if not np.all(facet_keys[idx] == want):
             raise RuntimeError(f"boundary '{name}' has facets that are not mesh facets")
-        boundaries[name] = np.asarray(idx, dtype=np.int64)
+        boundaries[name] = idx.astype(np.int64)
     return mesh.with_boundaries(boundaries)

@@ -129,17 +129,17 @@ class FAUParameters:
         ring = h - 2 * tp - 2 * he
         _need(
             ring > 0,
-            f"height_mm = {h}, plate_thickness_mm = {tp}, expansion_zone_height_mm = {he}: "
-            f"no room for the thick side wall; need height_mm > 2*plate_thickness_mm + "
-            f"2*expansion_zone_height_mm = {2 * tp + 2 * he:g}",
+            f"height_mm = {h}, plate_thickness_mm = {tp}, expansion_zone_height_mm = {he} are "
+            f"not allowed: no room for the thick side wall; allowed height_mm > "
+            f"2*plate_thickness_mm + 2*expansion_zone_height_mm = {2 * tp + 2 * he:g}",
         )
         w = self.fold_wall_width_mm
         _need(
             w < ts,
             f"expansion_wall_thickness_mm = {te}, fold_depth_mm = {d}, fold_count = {n}, "
-            f"expansion_zone_height_mm = {he}: the folded membrane is {w:.3f} mm wide "
-            f"horizontally, not thinner than side_wall_thickness_mm = {ts}; use shallower or "
-            "fewer folds or a thinner membrane",
+            f"expansion_zone_height_mm = {he} are not allowed: the folded membrane is "
+            f"{w:.3f} mm wide horizontally; allowed: narrower than side_wall_thickness_mm = "
+            f"{ts} (use shallower or fewer folds or a thinner membrane)",
         )
         _need(
             d + w < R - m,
@@ -163,9 +163,9 @@ class FAUParameters:
         span = self.coil_span_mm
         _need(
             span >= pc,
-            f"coil_pitch_mm = {pc}: the coil needs at least one turn in the thick wall, whose "
-            f"usable height is {span:g} mm; need coil_pitch_mm <= {span:g} (or a taller "
-            "side wall)",
+            f"coil_pitch_mm = {pc} is not allowed: the coil needs at least one turn in the "
+            f"thick wall, whose usable height is {span:g} mm; allowed coil_pitch_mm <= "
+            f"{span:g} (or a taller side wall)",
         )
         _need(
             di / 2 <= ri - m,

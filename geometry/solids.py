@@ -84,7 +84,7 @@ class BuiltModel:
 # -- primitives --------------------------------------------------------------------------
 
 
-def _revolve(polygon: np.ndarray, seam_rad: float = 0.0) -> int:
+def revolve_polygon(polygon: np.ndarray, seam_rad: float = 0.0) -> int:
     """Revolve a closed (r, z) polygon 360 degrees about z, its seam at angle ``seam_rad``."""
     import gmsh
 
@@ -191,7 +191,7 @@ def _stack(fae: FAEParameters, z_start: float = 0.0, ribs: bool = True) -> _Stac
     occ = gmsh.model.occ
     fau, n = fae.fau, fae.layers
     seam = _seam_angle(fae)
-    envelope = _revolve(profile.envelope_outline(fau, n), seam)
+    envelope = revolve_polygon(profile.envelope_outline(fau, n), seam)
     air: dict[int, int] = {}
     rib_tags: dict[int, list[int]] = {k: [] for k in range(1, n + 1)}
     if ribs:
@@ -205,7 +205,7 @@ def _stack(fae: FAEParameters, z_start: float = 0.0, ribs: bool = True) -> _Stac
             out, _ = occ.fuse([(3, envelope)], all_ribs, removeObject=True, removeTool=False)
             envelope = out[0][1]
     for k in range(1, n + 1):
-        cav = _revolve(profile.cavity_outline(fau, k, include_inlet=(k == 1)), seam)
+        cav = revolve_polygon(profile.cavity_outline(fau, k, include_inlet=(k == 1)), seam)
         if k == 1 and z_start < 0:
             rin = fau.inlet_diameter_mm / 2
             bore = occ.addCylinder(0, 0, z_start, 0, 0, -z_start + 0.5, rin)

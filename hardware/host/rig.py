@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import contextlib
 import math
+import socket
 import threading
 import time
 from collections.abc import Callable
@@ -63,7 +64,7 @@ FAULT_NAMES = {
     wire.FAULT_SENSOR_FAILED: "SENSOR_FAILED",
 }
 
-MAX_BACKOFF_S = 0.2
+MAX_BACKOFF_S = 0.1
 
 SampleCallback = Callable[[float, Header, Sample], None]
 EventCallback = Callable[[EventRow], None]
@@ -109,7 +110,7 @@ class Rig:
         command_timeout_s / link_timeout_s: wait per try for an ACK, and how long a command
             keeps retrying through a stalled or reconnecting link before it fails.
         reconnect_attempts / reconnect_backoff_s: bounded retries, back-off doubling from
-            ``reconnect_backoff_s`` up to ``MAX_BACKOFF_S`` (0.2 s: a late reconnect loses
+            ``reconnect_backoff_s`` up to ``MAX_BACKOFF_S`` (0.1 s: a late reconnect loses
             the frames the device sends meanwhile, so retry often but not forever).
         restore_setpoint: after a reconnect re-send the last set-point (the device vents
             when the link is lost); False leaves the channels vented.
@@ -125,7 +126,7 @@ class Rig:
         heartbeat_s: float = 0.1,
         command_timeout_s: float = 0.25,
         link_timeout_s: float = 5.0,
-        reconnect_attempts: int = 30,
+        reconnect_attempts: int = 50,
         reconnect_backoff_s: float = 0.02,
         restore_setpoint: bool = True,
         on_sample: SampleCallback | None = None,
@@ -351,7 +352,8 @@ class Rig:
             raise LinkLostError(f"--port-file {self.port_file} is empty")
         return self.url
 
-    def _open_port(self) -> None:
+    def _make_port(self):
+        """Open the URL with pyserial; small frames go out at once also over TCP."""
         import serial
 
         url = self._resolve_url()
@@ -360,6 +362,15 @@ class Rig:
                                          write_timeout=1.0)
         except (serial.SerialException, OSError, ValueError) as exc:
             raise LinkLostError(f"cannot open {url}: {exc}") from exc
+        sock = getattr(port, "_socket", None)  # pyserial's socket:// handler keeps it here
+        if sock is not None:
+            # without TCP_NODELAY, Nagle holds a command while the previous one is unacked
+            with contextlib.suppress(OSError):
+                sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+        return port
+
+    def _open_port(self) -> None:
+        port = self._make_port()
         with contextlib.suppress(Exception):
             port.reset_input_buffer()  # the device streams whether or not we listen
         self._port = port
@@ -553,15 +564,8 @@ class Rig:
         self._emit("note", {"link_failed": self._link_failed})
 
     def _open_port_for_reconnect(self) -> None:
-        import serial
-
-        url = self._resolve_url()
-        try:
-            port = serial.serial_for_url(url, baudrate=self.baudrate, timeout=0.02,
-                                         write_timeout=1.0)
-        except (serial.SerialException, OSError, ValueError) as exc:
-            raise LinkLostError(f"cannot open {url}: {exc}") from exc
-        self._port = port
+        # no input flush here: frames queued since the drop are data, not stale
+        self._port = self._make_port()
 
     def _reconnect_handshake(self) -> None:
         """HELLO -> INFO on the reader thread itself (it must read the answer too)."""

@@ -112,7 +112,8 @@ class RunEngine:
                                           "label": point.label}, time.time())
             self.rig.set_pressure(point.targets_kpa)
             # the dwell runs on the device clock from the ACK (see Acquisition)
-            self.acq.begin_point(point.index, self.rig.last_ack_t_us, point.dwell_s,
+            start_t_us = self.rig.last_ack_t_us
+            self.acq.begin_point(point.index, start_t_us, point.dwell_s,
                                  self.window_fraction)
             give_up = time.monotonic() + point.dwell_s + self.sample_timeout_s
             while not self.acq.point_complete.is_set() and \
@@ -129,7 +130,7 @@ class RunEngine:
             if self.rig.link_generation == generation:
                 summary = {"point": point.index, "targets_kpa": list(point.targets_kpa),
                            "label": point.label, "dwell_s": point.dwell_s,
-                           **self.acq.window_means()}
+                           "start_t_us": start_t_us, **self.acq.window_means()}
                 self.acq.note("point_done", summary, time.time())
                 self.summaries.append(summary)
                 return

@@ -17,10 +17,24 @@ from hardware.host.acquisition import Acquisition
 from hardware.host.rig import Rig
 from hardware.host.safety import vent_on_signals
 from hardware.processing.calibration import RigCalibration
+from hardware.protocols.analysis import step_response
 from hardware.protocols.engine import RunEngine
 from hardware.protocols.plans import PlanParameters, build_plan
 from hardware.recorder.database import RunDatabase
+from hardware.recorder.rows import EventRow
 from hardware.recorder.writer import SampleWriter
+
+
+def _analyse(db: RunDatabase, run_id: int, protocol: str) -> dict:
+    """Protocol-specific results, also stored with the run as a ``note`` event."""
+    if protocol != "step":
+        return {}
+    try:
+        result: dict = {"step_response": step_response(db, run_id)}
+    except ValueError as exc:  # too few samples etc.: the run itself still succeeded
+        result = {"step_response_error": str(exc)}
+    db.insert_events(run_id, [EventRow(time.time(), "note", result)])
+    return result
 
 
 def run_protocol(
@@ -110,6 +124,7 @@ def run_protocol(
         finally:
             db.finish_run(run_id, status, detail)
             counts = next(r for r in db.list_runs() if r.id == run_id)
+            analysis = _analyse(db, run_id, protocol) if status == "success" else {}
             db.close()
     done = sorted(completed | {s["point"] for s in summaries})
     return {
@@ -121,10 +136,11 @@ def run_protocol(
         "points_done": len(done),
         "samples": counts.samples,
         "gaps": counts.gaps,
-        "missing_samples": counts.missing_samples,
+        "frames_lost": counts.frames_lost,
         "faults": counts.faults,
         "link": rig.stats(),
         "duration_s": time.time() - t0,
         "points": summaries,
+        **analysis,
         "_exit_code": 0 if status == "success" else (130 if status == "abort" else 1),
     }

@@ -135,14 +135,15 @@ def _pid_alive(pid: int) -> bool:
 
 @dataclass(frozen=True)
 class RunSummary:
-    """One line of ``pasoro rig runs``: metadata plus sample, gap and missing-sample counts."""
+    """One line of ``pasoro rig runs``: metadata plus counts of samples, gap events, device
+    frames lost in those gaps (nearly all SAMPLEs; any frame type counts) and faults."""
 
     id: int
     protocol: str
     exit_status: str
     samples: int
     gaps: int
-    missing_samples: int
+    frames_lost: int
     faults: int
     start_time: float
     stop_time: float | None
@@ -322,7 +323,7 @@ class RunDatabase:
         return out
 
     def list_runs(self) -> list[RunSummary]:
-        """Every run with its counts of samples, gap events, missing samples and faults."""
+        """Every run with its counts of samples, gap events, frames lost and faults."""
         rows = self.conn.execute(
             "SELECT r.id, r.protocol, r.exit_status, "
             " (SELECT COUNT(*) FROM samples s WHERE s.run_id=r.id),"

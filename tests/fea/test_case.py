@@ -134,7 +134,7 @@ def test_mesh_case_with_cavities_constraints_and_subdomains(tmp_path):
     case = parse_case(data, base_dir=tmp_path)
     assert case.mesh_file == (tmp_path / "robot.msh").resolve()
     assert [c.kind for c in case.constraint] == ["fixed", "rotation"]
-    assert case.constraint[0].components == ["x", "y", "z"]
+    assert case.constraint[0].components is None  # all components of the analysis
     materials = build_materials(case.material, ["coil", "silicone"])
     assert isinstance(materials["coil"], LinearElasticMaterial)
     assert isinstance(materials["silicone"], YeohMaterial)

@@ -173,10 +173,10 @@ def test_bad_region_tags_are_named():
     interior = np.setdiff1d(np.arange(mesh.nfacets), mesh.boundary_facets())[:3]
     problem.region.boundaries["inside"] = interior
     problem.loads = [Pressure("inside", 0.01)]
-    with pytest.raises(ValueError, match="loads\\[0\\].boundary = 'inside'.*interior facets"):
+    with pytest.raises(ValueError, match=r"loads\[0\].boundary = 'inside'.*interior facets"):
         solve(problem, progress=False)
     problem.region.boundaries["inside"] = np.array([mesh.nfacets + 5])
-    with pytest.raises(ValueError, match="region.boundaries\\['inside'\\]"):
+    with pytest.raises(ValueError, match=r"region\.boundaries\['inside'\]"):
         solve(problem, progress=False)
 
 

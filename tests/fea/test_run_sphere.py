@@ -56,3 +56,32 @@ def test_convergence_order(study):
     errors = [runs[s]["error_vs_closed_form"]["abs_error"] for s in sizes]
     assert errors[0] > errors[-1]
     assert observed_order(h, errors) > 1.5
+
+
+def test_axisymmetric_sphere_from_a_quarter_ring_mesh(tmp_path):
+    # the same sphere as an axisymmetric mesh case: the quarter ring in the (r, z) plane,
+    # u_r = 0 on the axis (x0), u_z = 0 on the equator (y0); the cavity volume of the full
+    # ring is the half sphere, V = 2/3 pi a^3
+    from fea.closed_form import YeohCoefficients, inner_stretch
+    from fea.geometries import thick_cylinder
+
+    thick_cylinder(tmp_path / "ring.msh", 5.0, 10.0, size_mm=1.0)
+    case = parse_case(
+        {
+            "geometry": {"kind": "mesh", "file": "ring.msh", "analysis": "axisymmetric"},
+            "material": {"model": "yeoh", "c10_mpa": 0.011, "c20_mpa": 0.0002,
+                         "incompressible": True},
+            "load": {"steps": 5, "cavity": [{"boundary": "inner", "pressure_kpa": 17.0}]},
+            "constraint": [{"boundary": "x0", "components": ["r"]},
+                           {"boundary": "y0", "components": ["z"]}],
+        },
+        base_dir=tmp_path,
+    )
+    r = run_case(case, None, progress=False)
+    assert r["converged"], r["message"]
+    last = r["steps"][-1]
+    a = (3 * last["cavity_volumes_mm3"]["inner"] / (2 * math.pi)) ** (1 / 3)
+    exact = inner_stretch("sphere", 0.017, YeohCoefficients(0.011, 0.0002), 5.0, 10.0)
+    assert abs(a / 5.0 - exact) < 1e-3 * (exact - 1)
+    # the equator carries the z resultant of p on the inner half sphere, p pi a^2
+    assert -last["reactions"]["y0"][1] == pytest.approx(0.017 * math.pi * a**2, rel=1e-3)

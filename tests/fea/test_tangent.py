@@ -100,3 +100,21 @@ def test_closed_cavity_pressure_tangent_is_symmetric_open_one_is_not():
         ev = s.evaluate(x, 1.0, True)
         results.append(is_symmetric(s.pattern.block(s.free_map, s.free_map).matrix(ev.data)))
     assert results == [True, False]
+
+
+
+def test_parallel_chunked_assembly_equals_single_chunk(monkeypatch):
+    import fea.system as fs
+
+    region = _shifted_box(2)
+    problem = Problem(region, {"*": YEOH}, [Fixed("y0", (1,))], [Pressure("x0", 0.004)])
+    single = System(problem)
+    monkeypatch.setattr(fs, "PARALLEL_MIN_ELEMENTS", 1)
+    monkeypatch.setattr(fs, "WORKERS", 3)
+    chunked = System(problem)
+    assert len(single.chunks) == 1 and len(chunked.chunks) == 3
+    x = np.zeros(single.n)
+    x[: single.n_u] = 0.02 * np.random.default_rng(4).standard_normal(single.n_u)
+    a, b = single.evaluate(x, 0.5, True), chunked.evaluate(x, 0.5, True)
+    assert np.allclose(a.residual, b.residual, rtol=0, atol=1e-14 * np.abs(a.residual).max())
+    assert np.allclose(a.data, b.data, rtol=0, atol=1e-13 * np.abs(a.data).max())

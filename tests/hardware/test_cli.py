@@ -34,7 +34,7 @@ def test_runs_and_export_json(tmp_path, capsys):
     assert {k: entry[k] for k in ("id", "protocol", "exit_status", "samples", "gaps")} == {
         "id": run_id, "protocol": "single-sweep", "exit_status": "success", "samples": 4,
         "gaps": 1}
-    assert entry["missing_samples"] == 2
+    assert entry["frames_lost"] == 2
     csv_path, ev_path = tmp_path / "s.csv", tmp_path / "e.csv"
     assert run(["rig", "export", "--db", str(db), "--run", str(run_id), "--csv", str(csv_path),
                 "--events-csv", str(ev_path), "--json"]) == 0

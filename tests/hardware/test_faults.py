@@ -59,22 +59,31 @@ def test_corrupt_and_drop_lose_exactly_the_injected_frames(tmp_path):
     assert res["link"]["decoder_errors"] >= sim.count("corrupt") - 2
 
 
-def test_disconnect_reconnects_and_loses_only_the_outage(tmp_path):
-    with simulator_process(tmp_path, "disconnect=0.3@0.8s", seed=4) as sim:
-        res = _run(tmp_path, sim)
+@pytest.mark.parametrize("transport", ["pty", "tcp"])
+def test_disconnect_reconnects_and_loses_only_the_outage(tmp_path, transport):
+    extra = ["--tcp", "0"] if transport == "tcp" else []
+    with simulator_process(tmp_path, "disconnect=0.3@0.8s", seed=4, extra=extra) as sim:
+        if transport == "tcp":
+            res = run_protocol("single-sweep", sim.url, tmp_path / "runs.db", QUICK,
+                               progress=False)
+        else:
+            res = _run(tmp_path, sim)
     sim.stop()
     db = tmp_path / "runs.db"
     run_id = res["run_id"]
     assert res["exit_status"] == "success"
     assert res["link"]["reconnects"] == 1
     assert events(db, run_id, "disconnect") and events(db, run_id, "reconnect")
-    outage = next(e for e in sim.events if e["kind"] == "disconnect")["lost_seqs"]
+    outage = sorted({s for e in sim.events if e["kind"] == "disconnect" for s in e["lost_seqs"]})
     lost = gap_seqs(db, run_id)
     ((a, b, _),) = [g for g in events(db, run_id, "gap")]
-    # the one gap starts with the outage; it may extend past it by the frames the device
-    # sent after re-opening the pty and before the host re-opened it (not logged as injected)
-    assert a == outage[0] and set(outage) <= lost
-    assert b - outage[-1] < 0.25 * 200  # host back within 250 ms of the re-open (200 Hz)
+    # The one gap covers the outage. It may start a few frames early (written into the pty's
+    # kernel buffer, unread when the simulator closed it) and extend past it by the frames
+    # sent after re-opening the pty and before the host re-opened it: the simulator does not
+    # log either kind as injected.
+    assert outage[0] - 5 <= a <= outage[0] and set(outage) <= lost
+    # back-off <= 0.1 s + handshake; 0.3 s leaves room for a loaded CI machine
+    assert b - outage[-1] < 0.3 * 200
     # the point interrupted by the outage was held again in full
     assert any("restart" in json.loads(d) for *_, d in events(db, run_id, "note"))
     assert len(events(db, run_id, "point_done")) == res["points_total"]

@@ -170,3 +170,25 @@ def test_rig_calibration_json_round_trip_and_validation():
         RigCalibration.from_dict({**cal.to_dict(), "bogus": 1})
     with pytest.raises(ValueError, match="time_constant_s = -1"):
         RigCalibration.from_dict({**cal.to_dict(), "tilt_time_constant_s": -1})
+
+
+def test_step_metrics_of_a_first_order_lag():
+    from hardware.processing.step import step_metrics
+
+    tau = 0.05
+    t = np.linspace(0, 0.5, 50001)
+    up = step_metrics(t, 10 + 20 * (1 - np.exp(-t / tau)), 10, 30)
+    assert up["rise_time_s"] == pytest.approx(tau * math.log(9), rel=1e-4)
+    assert up["settling_time_s"] == pytest.approx(tau * math.log(50), rel=1e-3)
+    assert up["overshoot_percent"] == pytest.approx(0.0, abs=1e-9)
+    down = step_metrics(t, 30 - 20 * (1 - np.exp(-t / tau)), 30, 10)  # direction-free
+    assert down["rise_time_s"] == pytest.approx(up["rise_time_s"], rel=1e-9)
+    # second order, zeta = 0.5: overshoot exp(-pi zeta / sqrt(1 - zeta^2)) = 16.3 %
+    zeta, wn = 0.5, 40.0
+    wd = wn * math.sqrt(1 - zeta**2)
+    y = 1 - np.exp(-zeta * wn * t) * (np.cos(wd * t) + zeta / math.sqrt(1 - zeta**2)
+                                      * np.sin(wd * t))
+    assert step_metrics(t, y, 0, 1)["overshoot_percent"] == pytest.approx(
+        100 * math.exp(-math.pi * zeta / math.sqrt(1 - zeta**2)), rel=1e-4)
+    with pytest.raises(ValueError, match="step y0 = y1 = 1"):
+        step_metrics(t, y, 1, 1)

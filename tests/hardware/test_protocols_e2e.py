@@ -68,6 +68,15 @@ def test_protocol_runs_into_the_database(served, protocol):
         truth = math.degrees(response.evaluate(measured).alpha_rad)
         # uncalibrated accelerometer bias (<= 0.05 m/s^2 -> 0.3 deg) + filter lag
         assert summary["alpha_deg"] == pytest.approx(truth, abs=1.5)
+    if protocol == "step":
+        up, down = res["step_response"]
+        for step in (up, down):
+            for ch in ("p1_kpa", "p3_kpa"):  # the commanded channels
+                m = step[ch]
+                # 20 kPa at the 100 kPa/s slew limit: 10-90 % of the ramp takes 0.16 s,
+                # plus the valve lag; settled within the 0.5 s dwell
+                assert 0.15 <= m["rise_time_s"] <= 0.35 and m["settling_time_s"] < 0.5
+            assert "p2_kpa" not in step and step["alpha_deg"]["rise_time_s"] > 0
 
 
 def _host(args, tmp):

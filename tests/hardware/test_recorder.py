@@ -63,7 +63,7 @@ def test_writer_commits_within_interval_while_producer_keeps_going(tmp_path):
     writer.close()
     assert writer.commits >= 2
     summary = db.list_runs()[0]
-    assert (summary.samples, summary.gaps, summary.missing_samples) == (500, 1, 3)
+    assert (summary.samples, summary.gaps, summary.frames_lost) == (500, 1, 3)
     assert summary.exit_status == "running"
     db.finish_run(run, "success")
     assert db.list_runs()[0].exit_status == "success"

@@ -1,0 +1,47 @@
+"""Post-run analysis read back from the run database: the ``step`` protocol's responses."""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+
+from hardware.processing.step import step_metrics
+from hardware.recorder.database import RunDatabase
+
+WRAP_US = 1 << 32
+_CHANNEL_COLUMNS = ("p1_kpa", "p2_kpa", "p3_kpa")
+
+
+def step_response(db: RunDatabase, run_id: int) -> list[dict]:
+    """Rise/settling time and overshoot of each step of a ``step`` run.
+
+    For every completed point after the first, the commanded channels' measured pressure
+    and the bending angle alpha, on the device clock from the ACK of the point's
+    SET_PRESSURE (``start_t_us`` of its ``point_done`` event); the step's end values are
+    the previous and this point's settled means (pressures: the set-points).
+    """
+    done = sorted((e["detail"] for e in db.events(run_id, "point_done")),
+                  key=lambda d: d["point"])
+    out = []
+    for prev, cur in itertools.pairwise(done):
+        if cur["point"] != prev["point"] + 1:
+            continue  # resumed across a gap: no clean step
+        rows = db.conn.execute(
+            "SELECT t_us, p1_kpa, p2_kpa, p3_kpa, alpha_deg FROM samples "
+            "WHERE run_id=? AND point=? ORDER BY rowid", (run_id, cur["point"])).fetchall()
+        if len(rows) < 3:
+            continue
+        data = np.array(rows, dtype=float)
+        t = ((data[:, 0].astype(np.int64) - int(cur["start_t_us"])) % WRAP_US) / 1e6
+        entry: dict = {"point": cur["point"], "from_kpa": prev["targets_kpa"],
+                       "to_kpa": cur["targets_kpa"]}
+        for ch, name in enumerate(_CHANNEL_COLUMNS):
+            y0, y1 = prev["targets_kpa"][ch], cur["targets_kpa"][ch]
+            if y0 != y1:
+                entry[name] = step_metrics(t, data[:, 1 + ch], y0, y1)
+        a0, a1 = prev.get("alpha_deg"), cur.get("alpha_deg")
+        if a0 is not None and a1 is not None and abs(a1 - a0) > 0.5:
+            entry["alpha_deg"] = step_metrics(t, data[:, 4], a0, a1)
+        out.append(entry)
+    return out

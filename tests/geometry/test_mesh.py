@@ -1,0 +1,165 @@
+"""Meshes: tags, read-back into scikit-fem, tetra10 node order, thin walls, STL checks."""
+
+from __future__ import annotations
+
+import math
+
+import meshio
+import numpy as np
+import pytest
+import skfem
+import trimesh
+
+from geometry import export, mesh, profile, solids
+from geometry.parameters import FAEParameters, FAUParameters
+
+FAU = FAUParameters()
+
+
+@pytest.fixture(scope="module")
+def fau3d(tmp_path_factory):
+    out = tmp_path_factory.mktemp("fau3d")
+    with solids.gmsh_session() as gmsh:
+        built = solids.build_fau_model(FAU)
+        thin = mesh.apply_mesh_size(built, 3.0, thin_elements=2)
+        report = mesh.generate(built, 3, out / "fau.msh")
+        parts = export.export_stl(built, out, "fau")
+        # raw gmsh tetra10 connectivity and node coordinates, for the node-order check
+        types, _, nodes = gmsh.model.mesh.getElements(3, built.volumes["silicone"][0])
+        raw = np.asarray(nodes[list(types).index(mesh.TET10)], dtype=np.int64).reshape(-1, 10)
+        tags, coords, _ = gmsh.model.mesh.getNodes()
+        xyz = dict(zip(tags.tolist(), coords.reshape(-1, 3), strict=True))
+        raw_xyz = np.array([[xyz[n] for n in el] for el in raw[:200]])
+    return {"out": out, "report": report, "parts": parts, "raw_xyz": raw_xyz, "thin": thin}
+
+
+def test_fau_mesh_report(fau3d):
+    r = fau3d["report"]
+    assert r.element_type == "tetra10" and r.elements > 1000 and r.nodes > r.elements
+    assert r.min_scaled_jacobian > 0.0  # no inverted quadratic element
+    assert 0.0 < r.min_sicn <= 1.0
+    assert {"silicone", "coil", "cavity_L1", "base", "top"} <= set(r.groups)
+    assert fau3d["thin"] == pytest.approx(FAU.expansion_wall_thickness_mm / 2)
+
+
+def test_every_stl_is_watertight_and_volumes_match(fau3d):
+    parts = {p["name"]: p for p in fau3d["parts"]}
+    for p in parts.values():
+        tm = trimesh.load(p["path"])
+        assert tm.is_watertight and tm.is_winding_consistent
+        assert tm.volume > 0
+    # linear facets: chordal error; the coil (5 facets per circle) is resolved worst
+    assert parts["silicone"]["volume_mm3"] == pytest.approx(
+        profile.silicone_volume_mm3(FAU), rel=0.01
+    )
+    assert parts["coil"]["volume_mm3"] == pytest.approx(profile.coil_volume_mm3(FAU), rel=0.35)
+    hexagon = 5 / (2 * math.pi) * math.sin(2 * math.pi / 5)  # inscribed pentagon / circle
+    assert parts["coil"]["volume_mm3"] >= 0.95 * hexagon * profile.coil_volume_mm3(FAU)
+
+
+def test_gmsh_tetra10_order_differs_from_skfem(fau3d):
+    x = fau3d["raw_xyz"]
+    mid = lambda i, j: 0.5 * (x[:, i] + x[:, j])  # noqa: E731
+    # gmsh: node 8 on edge (2, 3), node 9 on edge (1, 3) ...
+    assert np.allclose(x[:, 8], mid(2, 3)) and np.allclose(x[:, 9], mid(1, 3))
+    # ... scikit-fem/VTK expect edge (1, 3) at 8 and (2, 3) at 9: they differ
+    assert not np.allclose(x[:, 8], mid(1, 3))
+
+
+def test_read_back_into_skfem_with_tags(fau3d):
+    path = fau3d["out"] / "fau.msh"
+    m = meshio.read(path)
+    assert "tetra10" in m.cells_dict
+    sk = mesh.read_skfem(path)
+    assert isinstance(sk, skfem.MeshTet2)
+    assert set(sk.subdomains) == {"silicone", "coil"}
+    assert {"cavity_L1", "base", "top"} <= set(sk.boundaries)
+    nsub = sum(len(v) for v in sk.subdomains.values())
+    assert nsub == sk.t.shape[1] == fau3d["report"].elements
+    # edge dofs sit at the midpoints of the edges scikit-fem expects (straight-sided P2)
+    nv = int(sk.t.max()) + 1  # vertex dofs first, then one dof per edge
+    e = sk.edges
+    assert sk.doflocs.shape[1] == nv + e.shape[1]
+    edge_dofs = sk.doflocs[:, nv + np.arange(e.shape[1])]
+    assert np.allclose(edge_dofs, 0.5 * (sk.doflocs[:, e[0]] + sk.doflocs[:, e[1]]))
+    # tagged areas from the facets against the analytic values
+    def area(name):
+        f = sk.facets[:, sk.boundaries[name]]
+        a, b, c = (sk.p[:, f[i]] for i in range(3))
+        return 0.5 * np.linalg.norm(np.cross((b - a).T, (c - a).T), axis=1).sum()
+
+    R, rin = FAU.outer_radius_mm, FAU.inlet_diameter_mm / 2
+    assert area("top") == pytest.approx(math.pi * R * R, rel=0.02)
+    assert area("base") == pytest.approx(math.pi * (R * R - rin * rin), rel=0.02)
+    assert area("cavity_L1") == pytest.approx(profile.cavity_surface_area_mm2(FAU), rel=0.02)
+    # every tagged boundary facet is on the outer boundary of the mesh
+    assert np.isin(sk.boundaries["cavity_L1"], sk.boundary_facets()).all()
+
+
+@pytest.fixture(scope="module", params=[1, 3])
+def axisym(request, tmp_path_factory):
+    fae = FAEParameters(layers=request.param)
+    out = tmp_path_factory.mktemp("axi")
+    with solids.gmsh_session():
+        built = mesh.build_axisymmetric_model(fae)
+        mesh.apply_mesh_size(built, 2.0, dim=2)
+        report = mesh.generate(built, 2, out / "axi.msh")
+    return fae, report, mesh.read_skfem(out / "axi.msh")
+
+
+def _facet_pappus_area(sk, name):
+    f = sk.facets[:, sk.boundaries[name]]
+    a, b = sk.p[:, f[0]], sk.p[:, f[1]]
+    return float(np.sum(2 * math.pi * 0.5 * (a[0] + b[0]) * np.linalg.norm(b - a, axis=0)))
+
+
+def test_axisymmetric_tags_and_pappus_areas(axisym):
+    fae, report, sk = axisym
+    n = fae.layers
+    assert isinstance(sk, skfem.MeshTri2) and report.element_type == "triangle6"
+    assert report.min_scaled_jacobian > 0
+    assert set(sk.subdomains) == {"silicone", "coil"}
+    assert {f"cavity_L{j}" for j in range(1, n + 1)} | {"base", "top", "axis"} <= set(
+        sk.boundaries
+    )
+    # straight segments are meshed exactly: Pappus areas of the tagged facets are exact
+    for j in range(1, n + 1):
+        expected = profile.cavity_surface_area_mm2(fae.fau, n, j)
+        assert _facet_pappus_area(sk, f"cavity_L{j}") == pytest.approx(expected, rel=1e-9)
+    R, rin = 15.0, fae.fau.inlet_diameter_mm / 2
+    assert _facet_pappus_area(sk, "top") == pytest.approx(math.pi * R * R, rel=1e-9)
+    assert _facet_pappus_area(sk, "base") == pytest.approx(math.pi * (R * R - rin * rin))
+    assert np.allclose(sk.p[0, np.unique(sk.facets[:, sk.boundaries["axis"]])], 0.0)
+
+
+def test_axisymmetric_volume_and_thin_wall_resolution(axisym):
+    fae, _, sk = axisym
+    fau, n = fae.fau, fae.layers
+    p = sk.p[:, sk.t]  # (2, 3, nel) corners
+    area = 0.5 * np.abs((p[0, 1] - p[0, 0]) * (p[1, 2] - p[1, 0])
+                        - (p[0, 2] - p[0, 0]) * (p[1, 1] - p[1, 0]))
+    rc = p[0].mean(axis=0)
+    sil = sk.subdomains["silicone"]
+    vol = float(np.sum(2 * math.pi * rc[sil] * area[sil]))
+    expected = profile.pappus_volume_mm3(profile.silicone_outline(fau, n))
+    expected -= len(profile.coil_sections(fau, n)) * 2 * math.pi * (fau.coil_diameter_mm / 2) * (
+        math.pi * (fau.wire_diameter_mm / 2) ** 2
+    )
+    assert vol == pytest.approx(expected, rel=0.01)
+    # >= 2 quadratic elements through the membrane: edges in the fold walls <= t / 2
+    zc = p[1].mean(axis=0)
+    in_fold = np.zeros_like(zc, dtype=bool)
+    for k in range(n):
+        for z0, z1 in solids._fold_zone_z(fau, k + 1):
+            in_fold |= (zc > z0 + 0.2) & (zc < z1 - 0.2)
+    in_fold &= rc > fau.outer_radius_mm - fau.fold_depth_mm - fau.fold_wall_width_mm
+    edges = np.stack([np.linalg.norm(p[:, i] - p[:, (i + 1) % 3], axis=0) for i in range(3)])
+    assert in_fold.sum() > 50
+    assert edges[:, in_fold].max() <= 1.25 * fau.expansion_wall_thickness_mm / 2
+
+
+def test_bad_mesh_size_is_rejected_before_meshing():
+    with pytest.raises(ValueError, match=r"--size-mm = 0 is not allowed"):
+        mesh._check_size(0)
+    with pytest.raises(ValueError, match="size-mm"):
+        mesh._check_size(float("inf"))

@@ -1,0 +1,162 @@
+"""Parameter validation, defaults consistent with model/, TOML loading."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+from pathlib import Path
+
+import pytest
+
+from geometry.parameters import (
+    FAEParameters,
+    FAUParameters,
+    RobotGeometryParameters,
+    load_config,
+    parameters_from_dict,
+)
+from model.parameters import RobotParameters
+
+EXAMPLE = Path(__file__).resolve().parents[2] / "geometry" / "examples" / "fau.toml"
+
+
+def test_defaults_match_model_parameters():
+    fau, fae, robot = FAUParameters(), FAEParameters(), RobotParameters()
+    assert robot.fae_diameter_mm == fau.outer_diameter_mm == 30.0
+    assert robot.fae_rest_length_mm == fae.layers * fau.height_mm == 75.0
+    assert robot.faus_per_fae == fae.layers == 3
+    RobotGeometryParameters()  # the default set is mutually consistent
+
+
+def test_derived_sizes_of_defaults():
+    fau = FAUParameters()
+    # membrane width t / cos(phi), phi = atan(depth / half pitch)
+    phi = math.atan(1.5 / 1.25)
+    assert fau.fold_wall_width_mm == pytest.approx(1.2 / math.cos(phi))
+    assert fau.coil_turns == pytest.approx((17.5 - 7.5 - 2 * 1.5) / 2.0)
+    fae = FAEParameters()
+    assert fae.channel_angles_deg == (0.0, 180.0)
+    assert 9.0 + 0.6 + 1.0 <= fae.channel_radius_mm <= 13.25 - 0.5 - 1.0 - 0.6
+
+
+FAU_ERRORS = [
+    ({"outer_diameter_mm": 0.0}, "outer_diameter_mm = 0.0"),
+    ({"outer_diameter_mm": -30.0}, "outer_diameter_mm"),
+    ({"height_mm": float("nan")}, "height_mm"),
+    ({"height_mm": "25"}, "height_mm"),
+    ({"fold_depth_mm": True}, "fold_depth_mm"),
+    ({"side_wall_thickness_mm": 14.5}, "side_wall_thickness_mm = 14.5"),
+    ({"expansion_wall_thickness_mm": 0.8}, "castable"),
+    ({"plate_thickness_mm": 0.5}, "plate_thickness_mm"),
+    ({"side_wall_thickness_mm": 0.9}, "castable"),
+    ({"coil_diameter_mm": 29.5}, "coil_diameter_mm = 29.5"),
+    ({"coil_diameter_mm": 19.0}, "coil_diameter_mm = 19.0"),
+    ({"wire_diameter_mm": 3.5}, "coil_diameter_mm"),
+    ({"coil_pitch_mm": 1.5}, "coil_pitch_mm"),
+    ({"coil_pitch_mm": 8.0}, "at least one turn"),
+    ({"height_mm": 15.0}, "height_mm = 15.0"),
+    ({"fold_count": 0}, "fold_count"),
+    ({"fold_count": 2.5}, "fold_count"),
+    ({"fold_depth_mm": 4.0, "side_wall_thickness_mm": 3.0, "coil_diameter_mm": 27.0,
+      "wire_diameter_mm": 0.6, "coil_pitch_mm": 1.6}, "folded membrane"),
+    ({"inlet_diameter_mm": 17.0}, "inlet_diameter_mm"),
+    ({"min_wall_mm": 0.0}, "min_wall_mm"),
+]
+
+
+@pytest.mark.parametrize(("kwargs", "fragment"), FAU_ERRORS)
+def test_fau_errors_name_the_parameter(kwargs, fragment):
+    with pytest.raises(ValueError) as info:
+        FAUParameters(**kwargs)
+    assert fragment in str(info.value)
+    assert "allowed" in str(info.value) or "must" in str(info.value)
+
+
+FAE_ERRORS = [
+    ({"layers": 0}, "layers"),
+    ({"channel_radius_mm": 9.5}, "cross a cavity"),
+    ({"channel_radius_mm": 12.6}, "channel_radius_mm = 12.6"),
+    ({"channel_diameter_mm": 0.0}, "channel_diameter_mm"),
+    ({"channel_angles_deg": (0.0, 10.0)}, "too close"),
+    ({"channel_angles_deg": (0.0,)}, "need layers - 1 = 2"),
+    ({"channel_angles_deg": ("a", "b")}, "channel_angles_deg"),
+    ({"rib_width_mm": 2.0}, "rib_width_mm = 2"),
+]
+
+
+@pytest.mark.parametrize(("kwargs", "fragment"), FAE_ERRORS)
+def test_fae_errors_name_the_parameter(kwargs, fragment):
+    with pytest.raises(ValueError) as info:
+        FAEParameters(**kwargs)
+    assert fragment in str(info.value)
+
+
+ROBOT_ERRORS = [
+    ({"robot": RobotParameters(fae_rest_length_mm=80.0)}, "fae_rest_length_mm = 80.0"),
+    ({"robot": RobotParameters(faus_per_fae=2)}, "faus_per_fae = 2"),
+    ({"robot": RobotParameters(fae_diameter_mm=28.0)}, "fae_diameter_mm = 28.0"),
+    ({"platform_diameter_mm": 90.0}, "platform_diameter_mm = 90"),
+    ({"platform_thickness_mm": 0.5}, "platform_thickness_mm"),
+]
+
+
+@pytest.mark.parametrize(("kwargs", "fragment"), ROBOT_ERRORS)
+def test_robot_errors_name_the_parameter(kwargs, fragment):
+    with pytest.raises(ValueError) as info:
+        RobotGeometryParameters(**kwargs)
+    assert fragment in str(info.value)
+
+
+def test_example_config_loads_to_defaults():
+    p = load_config(EXAMPLE)
+    assert p == RobotGeometryParameters()
+
+
+def test_partial_config_derives_model_values():
+    p = parameters_from_dict({"fau": {"height_mm": 20.0}, "fae": {"layers": 2}})
+    assert p.robot.fae_rest_length_mm == 40.0
+    assert p.robot.faus_per_fae == 2
+    assert p.fae.channel_angles_deg == (0.0,)
+    assert p.robot.radius_mm == 38.0
+
+
+@pytest.mark.parametrize(
+    ("data", "fragment"),
+    [
+        ({"fau": {"outer_diameter": 30}}, "unknown key 'fau.outer_diameter'"),
+        ({"fae": {"layer": 3}}, "unknown key 'fae.layer'"),
+        ({"robot": {"law": 1}}, "unknown key 'robot.law'"),
+        ({"platform": {"thick_mm": 5}}, "thickness_mm, diameter_mm"),
+        ({"mold": {}}, "unknown key 'top level.mold'"),
+        ({"fau": 3}, "[fau]"),
+    ],
+)
+def test_unknown_keys_are_errors(data, fragment):
+    with pytest.raises(ValueError) as info:
+        parameters_from_dict(data)
+    assert fragment in str(info.value)
+
+
+def test_unknown_key_lists_allowed_keys(tmp_path):
+    cfg = tmp_path / "bad.toml"
+    cfg.write_text("[fau]\nheigth_mm = 25.0\n")
+    with pytest.raises(ValueError) as info:
+        load_config(cfg)
+    msg = str(info.value)
+    assert "fau.heigth_mm" in msg and "height_mm" in msg and "outer_diameter_mm" in msg
+
+
+def test_bad_toml_and_missing_file(tmp_path):
+    cfg = tmp_path / "broken.toml"
+    cfg.write_text("[fau\n")
+    with pytest.raises(ValueError, match="not valid TOML"):
+        load_config(cfg)
+    with pytest.raises(ValueError, match="no such file"):
+        load_config(tmp_path / "missing.toml")
+
+
+def test_parameters_are_immutable():
+    fau = FAUParameters()
+    with pytest.raises(AttributeError):
+        fau.height_mm = 30.0  # type: ignore[misc]
+    assert replace(fau, height_mm=30.0).height_mm == 30.0
