@@ -15,9 +15,9 @@ Analyses (``fea.problem.Analysis``):
   and volumes are those of the whole body (reaction force along z in N, cavity volume in mm^3).
 
 The local displacement dofs of an element are indexed (a, c): scalar P2 shape function a and
-component c; ``dofs[e, a, c]`` is the global dof. The first Piola stress P_cI is paired with the
-virtual gradient dF_cI = dphi_a/dX_I delta_c. (plus the hoop term), written here as
-``virtual_contract``.
+component c; ``dofs[e, a, c]`` is the global dof. The first Piola stress P_kI is paired with the
+virtual gradient of dof (a, c), dF_kI = delta_kc dphi_a/dX_I (plus the hoop term):
+``virtual_contract``. Element tangents use the structured form of ``fea.constitution.Tangent``.
 """
 
 from __future__ import annotations

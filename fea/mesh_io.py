@@ -37,11 +37,11 @@ GMSH_TO_SKFEM: dict[str, list[int]] = {
 }
 
 #: Volume cell type -> (boundary cell type, number of corner nodes of a cell, of a facet).
-_CELL_KINDS: dict[str, tuple[str, int, int, int]] = {
-    "tetra10": ("triangle6", 4, 3, 3),
-    "tetra": ("triangle", 4, 3, 3),
-    "triangle6": ("line3", 3, 2, 2),
-    "triangle": ("line", 3, 2, 2),
+_CELL_KINDS: dict[str, tuple[str, int, int]] = {
+    "tetra10": ("triangle6", 4, 3),
+    "tetra": ("triangle", 4, 3),
+    "triangle6": ("line3", 3, 2),
+    "triangle": ("line", 3, 2),
 }
 
 
@@ -105,7 +105,7 @@ def region_from_meshio(
             f"{source}: no tetra10/tetra/triangle6/triangle cells (found {found}); mesh "
             "the volume (3D) or the surface (2D) and save its physical group"
         )
-    facet_type, n_corner, n_facet_corner, _ = _CELL_KINDS[cell_type]
+    facet_type, n_corner, n_facet_corner = _CELL_KINDS[cell_type]
     dim = 3 if cell_type.startswith("tetra") else 2
     if analysis is None:
         analysis = "3d" if dim == 3 else "plane_strain"

@@ -21,9 +21,12 @@ Convergence is relative, never absolute (all must hold):
 * the prescribed displacements are reached.
 
 Line search: the full Newton step is accepted if the merit (sum of the squared scaled
-residuals) decreases, else the step is halved (at most ``LINE_SEARCH_CUTS`` times) and the
-best trial that decreased the merit is taken. Any iterate with J <= 0 at a quadrature point
-is rejected (the step is halved); a step that cannot avoid it fails with that reason.
+residuals) decreases, or if the slope along the step, ``dx . R`` on the free dofs, at least
+halved (a stiff part that rotates rigidly raises the residual norm of a good full step by
+orders of magnitude through the linearised rotation's stretch); else the step is halved (at
+most ``LINE_SEARCH_CUTS`` times) and the best trial that decreased the merit is taken. Any
+iterate with J <= 0 at a quadrature point is rejected (the step is halved); a step that cannot
+avoid it fails with that reason.
 """
 
 from __future__ import annotations
@@ -90,6 +93,7 @@ class NewtonSolver:
         self.problem = problem
         kind = choose_solver(problem.linear_solver)
         self.system = System(problem)
+        self.system.keep_surface_data = True  # for the symmetry test of the first tangent
         self.kind = kind
         self.solver: DirectSolver | None = None
         self.progress = progress
@@ -107,24 +111,30 @@ class NewtonSolver:
         self.force_floor = FORCE_FLOOR * mu * area
 
     # -- linear algebra --------------------------------------------------------------------
-    def _solver_for(self, data: np.ndarray) -> DirectSolver:
-        """Create the solver on the first tangent: symmetric mode if the tangent is."""
+    def _solver_for(self, ev: Evaluation) -> DirectSolver:
+        """Create the solver on the first tangent: symmetric mode if the tangent is.
+
+        The cell terms are symmetric by construction; the surface terms (load stiffness,
+        volume-control border) are tested alone, relative to their own size, so that a stiff
+        coil cannot hide an unsymmetric pressure term.
+        """
         if self.solver is None:
             s = self.system
             symmetric = True
-            if self.problem.loads or s.vc is not None:
-                full = s.pattern.block(s.free_map, s.free_map).matrix(data)
-                symmetric = is_symmetric(full)
+            if ev.surface_data is not None:
+                surface = s.pattern.block(s.free_map, s.free_map).matrix(ev.surface_data)
+                symmetric = is_symmetric(surface)
+            s.keep_surface_data = False
             self.ff = s.pattern.block(s.free_map, s.free_map, upper=symmetric and
                                       self.kind == "pardiso")
             self.solver = DirectSolver(self.kind, symmetric)
         return self.solver
 
-    def _linear_solve(self, data: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+    def _linear_solve(self, ev: Evaluation, rhs: np.ndarray) -> np.ndarray:
         t0 = time.perf_counter()
-        solver = self._solver_for(data)
+        solver = self._solver_for(ev)
         before = solver.analysis_s
-        solver.factorize(self.ff.matrix(data))
+        solver.factorize(self.ff.matrix(ev.data))
         dx = solver.solve(rhs)
         analysis = solver.analysis_s - before
         self.timings.linear_analysis_s += analysis
@@ -177,7 +187,7 @@ class NewtonSolver:
             if self.con.size and np.any(dc):
                 rhs -= self.fc.matrix(ev.data) @ dc
             try:
-                dxf = self._linear_solve(ev.data, rhs)
+                dxf = self._linear_solve(ev, rhs)
             except LinearSolverError as err:
                 return StepOutcome(False, x, ev, it, norms, f"linear solver failure: {err}")
             dx = np.zeros(s.n)
@@ -185,7 +195,8 @@ class NewtonSolver:
             dx[self.con] = dc
             # skip the tangent of a trial that the quadratic rate predicts to be converged
             likely_done = 10.0 * merit < p.tolerance
-            trial, trial_ev, reason = self._line_search(x, dx, t, merit, not likely_done)
+            slope = float(dxf @ ev.residual[s.free_dofs])
+            trial, trial_ev, reason = self._line_search(x, dx, t, merit, not likely_done, slope)
             if trial is None:
                 return StepOutcome(False, x, ev, it, norms, reason)
             x, ev = trial, trial_ev
@@ -207,9 +218,16 @@ class NewtonSolver:
         )
 
     def _line_search(
-        self, x: np.ndarray, dx: np.ndarray, t: float, merit: float, tangent: bool
+        self, x: np.ndarray, dx: np.ndarray, t: float, merit: float, tangent: bool,
+        slope: float,
     ) -> tuple[np.ndarray | None, Evaluation | None, str]:
-        """Backtracking on the merit; returns (x, evaluation, failure reason)."""
+        """Backtracking on the merit; returns (x, evaluation, failure reason).
+
+        The full step is also accepted when the merit grew but the directional derivative
+        along the step, dx . R, shrank to half (``slope`` at the start): a stiff part's
+        linearised rotation raises the residual norm a lot while the step is good.
+        """
+        free = self.system.free_dofs
         alpha = 1.0
         best: tuple[float, np.ndarray, Evaluation] | None = None
         inverted = None
@@ -218,7 +236,8 @@ class NewtonSolver:
             ev = self._evaluate(trial, t, tangent=tangent and k == 0)
             if ev.min_det_f > 0 and np.isfinite(ev.residual).all():
                 m, _ = self._norms(ev, trial, t)
-                if k == 0 and (m < merit or merit == 0.0):
+                if k == 0 and (m < merit or merit == 0.0 or abs(
+                        dx[free] @ ev.residual[free]) <= 0.5 * abs(slope)):
                     return trial, ev, ""
                 if best is None or m < best[0]:
                     best = (m, trial, ev)

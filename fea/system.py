@@ -48,14 +48,17 @@ DEFAULT_INTORDER = {2: 4, 3: 2}
 WORKERS = max(1, min(4, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity")
                      else (os.cpu_count() or 1)))
 PARALLEL_MIN_ELEMENTS = 2000
-_POOL: ThreadPoolExecutor | None = None
+_POOL: tuple[int, ThreadPoolExecutor] | None = None
 
 
 def _pool() -> ThreadPoolExecutor:
+    """The assembly thread pool of this process (a forked child gets its own: the parent's
+    worker threads do not exist there)."""
     global _POOL
-    if _POOL is None:
-        _POOL = ThreadPoolExecutor(max_workers=WORKERS, thread_name_prefix="fea-assembly")
-    return _POOL
+    if _POOL is None or _POOL[0] != os.getpid():
+        _POOL = (os.getpid(),
+                 ThreadPoolExecutor(max_workers=WORKERS, thread_name_prefix="fea-assembly"))
+    return _POOL[1]
 
 
 @dataclass
@@ -88,6 +91,7 @@ class Evaluation:
     worst_element: int
     external_norm: float  # ||f_ext|| (pressure loads) on the u dofs
     volumes: dict[str, float]
+    surface_data: np.ndarray | None = None  # the surface terms alone (if keep_surface_data)
 
 
 def _elements(mesh: skfem.Mesh) -> tuple[skfem.Element, skfem.Element]:
@@ -260,6 +264,7 @@ class System:
             self.n_vc = 1
         self.n = self.n_u + self.n_p + self.n_vc
         self.pattern = self._build_pattern()
+        self.keep_surface_data = False  # the Newton solver's symmetry test asks for it once
         self.chunks = self._chunks()
         n_cell_blocks = 4 if self.mixed else 1
         self.surface_positions = self.pattern.positions(
@@ -400,10 +405,11 @@ class System:
             residual[-1] = self.ramp.target(load_factor) - volumes[vc_name]
             if tangent:
                 values += border_values(vc_terms.load, vc_terms.volume_gradient)
-        data = None
+        data = surface_data = None
         if tangent:
             data = sum(t.data for t in parts)
             if values:
-                data += self.pattern.partial_data(self.surface_positions, values)
+                surface_data = self.pattern.partial_data(self.surface_positions, values)
+                data += surface_data
         return Evaluation(residual, data, bad.min_det_f, bad.worst, float(np.linalg.norm(f_ext)),
-                          volumes)
+                          volumes, surface_data if self.keep_surface_data else None)

@@ -48,6 +48,12 @@ def _build(args: argparse.Namespace) -> dict[str, Any]:
     }
 
 
+def _bench(args: argparse.Namespace) -> dict[str, Any]:
+    from geometry import benchmark
+
+    return benchmark.run_all(peer=not args.no_peer)
+
+
 def register(group: argparse._SubParsersAction, common: argparse.ArgumentParser) -> None:
     """Add this package's sub-commands to ``group`` (each with ``parents=[common]``)."""
     p = group.add_parser(
@@ -71,6 +77,16 @@ def register(group: argparse._SubParsersAction, common: argparse.ArgumentParser)
                    help="quadratic elements through the thin expansion wall (default 2)")
     p.add_argument("--no-preview", action="store_true", help="skip the PNG preview")
     p.set_defaults(handler=_build)
+    b = group.add_parser(
+        "bench",
+        parents=[common],
+        help="benchmark: default FAE tetra10 mesh (HXT vs gmsh Delaunay peer), molds; seconds",
+        description="Time the default FAE tetra10 mesh (budget 60 s on 2 cores) against "
+        "gmsh's Delaunay 3D algorithm in the same run, and the molds section if present; "
+        "counts and seconds.",
+    )
+    b.add_argument("--no-peer", action="store_true", help="skip the Delaunay peer run")
+    b.set_defaults(handler=_bench)
     try:
         from geometry.mold_cli import register_mold
     except ImportError:  # the molds helper's module is optional

@@ -68,7 +68,7 @@ def export_stl(built: BuiltModel, out_dir: str | Path, prefix: str) -> list[dict
                 "path": str(path),
                 "watertight": bool(tm.is_watertight),
                 "volume_mm3": float(tm.volume),
-                "triangles": int(len(tm.faces)),
+                "triangles": len(tm.faces),
             }
         )
     return parts
@@ -88,7 +88,7 @@ def build_outputs(
     ``params`` is a :class:`geometry.parameters.RobotGeometryParameters`. Volumes in mm^3,
     areas in mm^2.
     """
-    from geometry import mesh, profile, solids
+    from geometry import mesh
     from geometry.parameters import FAEParameters
 
     size = mesh._check_size(mesh.DEFAULT_SIZE_MM if size_mm is None else size_mm)
@@ -98,6 +98,47 @@ def build_outputs(
     out.mkdir(parents=True, exist_ok=True)
     fau = params.fae.fau
     fae = FAEParameters(fau=fau, layers=1) if what == "fau" else params.fae
+    with _Stages(what, 5 if what != "robot" else 4) as stage:
+        result = _build(params, what, out, fae, size, thin_elements, preview, stage)
+    return result
+
+
+class _Stages:
+    """A rich progress bar on stderr, one step per build stage (CAD, mesh, STL, ...)."""
+
+    def __init__(self, what: str, total: int) -> None:
+        from rich.console import Console
+        from rich.progress import (
+            BarColumn,
+            MofNCompleteColumn,
+            Progress,
+            TextColumn,
+            TimeElapsedColumn,
+        )
+
+        self.progress = Progress(
+            TextColumn(f"geometry build {what}: {{task.description}}"), BarColumn(),
+            MofNCompleteColumn(), TimeElapsedColumn(), console=Console(stderr=True),
+            transient=True,
+        )
+        self.task = self.progress.add_task("CAD", total=total)
+
+    def __enter__(self) -> _Stages:
+        self.progress.start()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.progress.stop()
+
+    def __call__(self, next_description: str) -> None:
+        self.progress.update(self.task, advance=1, description=next_description)
+
+
+def _build(params: Any, what: str, out: Path, fae: Any, size: float, thin_elements: int,
+           preview: bool, stage: _Stages) -> dict[str, Any]:
+    from geometry import mesh, profile, solids
+
+    fau = params.fae.fau
     with solids.gmsh_session():
         if what == "fau":
             built = solids.build_fau_model(fau)
@@ -114,8 +155,10 @@ def build_outputs(
                 for k in built.surfaces if k.startswith("cavity_")
             },
         }
+        stage("tetra10 mesh")
         thin = mesh.apply_mesh_size(built, size, thin_elements)
         report = mesh.generate(built, 3, out / f"{what}.msh")
+        stage("STL")
         parts = export_stl(built, out, what)
         built_info = {
             "volumes": sorted(built.volumes),
@@ -126,13 +169,16 @@ def build_outputs(
     files = [report.path] + [p["path"] for p in parts]
     axisym = None
     if what in ("fau", "fae"):
+        stage("axisymmetric mesh")
         with solids.gmsh_session():
             b2 = mesh.build_axisymmetric_model(fae)
             mesh.apply_mesh_size(b2, size, thin_elements, dim=2)
             axisym = mesh.generate(b2, 2, out / f"{what}_axisym.msh").as_dict()
         files.append(axisym["path"])
+    stage("preview")
     if preview:
         files.append(render_preview_safe(parts, out / f"{what}.png"))
+    stage("done")
     layers = fae.layers if what != "robot" else params.fae.layers
     n_fae = 3 if what == "robot" else 1
     interfaces = n_fae * (layers - 1)

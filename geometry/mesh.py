@@ -17,6 +17,7 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -151,7 +152,7 @@ def generate(built: BuiltModel, dim: int = 3, path: str | Path | None = None) ->
         out = str(path)
     return MeshReport(
         path=out,
-        nodes=int(len(node_tags)),
+        nodes=len(node_tags),
         elements=len(tags),
         element_type="tetra10" if dim == 3 else "triangle6",
         min_scaled_jacobian=float(np.min(q)),
@@ -180,7 +181,7 @@ def build_axisymmetric_model(fae: FAEParameters) -> BuiltModel:
     loop: list[int] = []
     for s in segs:
         pts = [key[tuple(np.round(p, 9))] for p in s.points]
-        for a, b in zip(pts[:-1], pts[1:], strict=True):
+        for a, b in itertools.pairwise(pts):
             line = geo.addLine(a, b)
             loop.append(line)
             curves.setdefault(s.name, []).append(line)

@@ -401,7 +401,12 @@ def parameters_from_dict(data: dict[str, Any]) -> RobotGeometryParameters:
     errors naming the key and the allowed keys.
     """
     sections = ("fau", "fae", "robot", "platform")
-    _check_keys("top level", {k: None for k in data}, list(sections))
+    for key in data:
+        if key not in sections:
+            raise ValueError(
+                f"unknown section [{key}] is not allowed: allowed sections are "
+                f"{', '.join(sections)}"
+            )
     fau_kw = _check_keys("fau", data.get("fau", {}), _allowed(FAUParameters))
     fae_kw = _check_keys("fae", data.get("fae", {}), _allowed(FAEParameters))
     rob_kw = _check_keys("robot", data.get("robot", {}), list(_ROBOT_KEYS))

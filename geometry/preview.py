@@ -29,7 +29,7 @@ def render_preview(stl_parts: list[dict], path: str | Path, size_px: int = 900) 
             surf, color=COLOURS.get(part["name"], "#cccccc"), opacity=opacity,
             smooth_shading=False, label=part["name"],
         )
-    plotter.add_legend(bcolor="white", size=(0.34, 0.14))
+    plotter.add_legend(bcolor="white", size=(0.3, 0.12), loc="lower right")
     plotter.view_isometric()
     plotter.camera.elevation = -10
     out = Path(path)

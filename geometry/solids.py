@@ -120,7 +120,7 @@ def _coil(fau: FAUParameters, z_base: float) -> int:
     rc, pitch = fau.coil_diameter_mm / 2, fau.coil_pitch_mm
     z0, _ = fau.coil_z_range_mm
     turns = fau.coil_turns
-    n = max(int(math.ceil(turns * HELIX_POINTS_PER_TURN)), 8)
+    n = max(math.ceil(turns * HELIX_POINTS_PER_TURN), 8)
     theta = np.linspace(0.0, 2 * math.pi * turns, n + 1)
     pts = [
         occ.addPoint(rc * math.cos(t), rc * math.sin(t), z_base + z0 + pitch * t / (2 * math.pi))
@@ -134,7 +134,7 @@ def _coil(fau: FAUParameters, z_base: float) -> int:
     out = occ.addPipe([(2, disk)], wire, "Frenet")
     occ.remove([(2, disk)], recursive=True)
     occ.remove([(1, wire)], recursive=True)
-    return [t for d, t in out if d == 3][0]
+    return next(t for d, t in out if d == 3)
 
 
 def _rib(fau: FAUParameters, width_mm: float, angle_rad: float, z0: float, z1: float) -> int:

@@ -128,3 +128,38 @@ def test_linear_elastic_material_small_strain_limit():
     u, X = sol.steps[-1].u, sol.basis_u.doflocs
     lateral = u[1::3][X[1, 1::3] > 0.5] / X[1, 1::3][X[1, 1::3] > 0.5]
     assert np.allclose(lateral / eps, -nu, rtol=1e-5)
+
+
+def test_two_materials_in_series_by_subdomain():
+    """A bar of two compressible Yeoh halves in uniaxial strain F = diag(l_i, 1, 1): both carry
+    the same nominal stress P = dw_i/dl and the lengths add up (scalar energies, brentq)."""
+    region = box_region(2)
+    mesh = region.mesh
+    centroid_x = mesh.p[0, mesh.t].mean(axis=0)
+    region.subdomains = {"soft": np.flatnonzero(centroid_x < 0.5),
+                         "hard": np.flatnonzero(centroid_x > 0.5)}
+    soft = YeohMaterial(0.011, 0.0002, 0.0, bulk_modulus_mpa=0.05)
+    hard = YeohMaterial(0.05, 0.001, 0.0, bulk_modulus_mpa=0.3)
+    total = 0.5
+    cons = [Fixed("x0", (0,)), Fixed("x1", (0,), total), Fixed("y0", (1,)), Fixed("y1", (1,)),
+            Fixed("z0", (2,)), Fixed("z1", (2,))]
+    sol = solve(Problem(region, {"soft": soft, "hard": hard}, cons, steps=3), progress=False)
+    assert sol.converged, sol.message
+
+    def stress(m: YeohMaterial, lam: float, h: float = 1e-6) -> float:
+        def w(l):
+            x = l ** (-2 / 3) * (l * l + 2) - 3
+            return (m.c10_mpa * x + m.c20_mpa * x**2
+                    + m.bulk_modulus_mpa / 2 * (l - 1) ** 2)
+        return (w(lam + h) - w(lam - h)) / (2 * h)
+
+    def hard_stretch(P):
+        return brentq(lambda l: stress(hard, l) - P, 1.0, 3.0, xtol=1e-15)
+
+    lam_soft = brentq(lambda l: 0.5 * l + 0.5 * hard_stretch(stress(soft, l)) - (1 + total),
+                      1.0, 3.0, xtol=1e-15)
+    P = stress(soft, lam_soft)
+    assert sol.steps[-1].reactions["x1"][0] == pytest.approx(P, rel=1e-6)
+    u, X = sol.steps[-1].u, sol.basis_u.doflocs
+    middle = np.flatnonzero((np.abs(X[0] - 0.5) < 1e-12) & (np.arange(u.size) % 3 == 0))
+    assert np.allclose(u[middle], 0.5 * (lam_soft - 1), rtol=1e-6)

@@ -189,3 +189,27 @@ def test_auto_falls_back_to_superlu_without_pypardiso(monkeypatch):
         ls.choose_solver("pardiso")
     sol = solve(_uniaxial(1.3, steps=1), progress=False)
     assert sol.converged and sol.linear_solver == "superlu"
+
+
+@pytest.mark.skipif(not pardiso_available(), reason="pypardiso not installed")
+@pytest.mark.parametrize("where", ["near the clamp", "at the free end"])
+def test_stiff_coil_in_silicone(where):
+    """Steel (E = 200 GPa) in silicone (mu = 0.022 MPa). (1) Symmetry is tested on the surface
+    terms alone: the load stiffness of the open surface (its end on y = 0 is free) is a tiny
+    part of the matrix, still detected. (2) At the free end the steel rotates rigidly; the
+    linearised rotation stretches it, so full Newton steps raise the residual norm by 1e5:
+    the line search's slope test (dx . R halved) still accepts them and the solve converges
+    (with the residual-norm test alone it stalled at load factor 0)."""
+    from fea.materials import LinearElasticMaterial
+
+    region = ring_region(5.0, 10.0, 2, 4, "plane_strain")
+    mesh = region.mesh
+    cx = mesh.p[0, mesh.t].mean(axis=0)
+    region.subdomains = {"coil": np.flatnonzero(cx < 2.5 if where == "near the clamp"
+                                                else cx > 6.5)}
+    problem = Problem(region, {"*": SOFT, "coil": LinearElasticMaterial(2.0e5, 0.3)},
+                      [Fixed("x0", (0, 1))], [Pressure("outer", -1e-4)], steps=1)
+    sol = solve(problem, progress=False)
+    assert sol.converged, sol.message
+    assert sol.linear_solver == "pardiso (unsymmetric)"
+    assert sol.steps[-1].residual_norms[-1] < 1e-8

@@ -113,7 +113,7 @@ def test_inner_wall_stresses_match_closed_form(written):
     J = basis.interpolate(mesh.point_data["J"])
     area = float(basis.dx.sum())
     assert area == pytest.approx(math.pi * 75 / 4, rel=1e-4)
-    assert abs(float(np.sum((np.asarray(J) - 1.0) * basis.dx))) / area < 2e-4
+    assert abs(float(np.sum((np.asarray(J) - 1.0) * basis.dx))) / area < 1e-9  # seen 2e-13
     # hydrostatic pressure (positive in compression) = -tr(sigma)/3 on the wall
     p_hyd = -(3 * (-p) + 2 * w1 * (lam**2 - lam**-2) + 2 * w1 * (1 - lam**-2)) / 3
     assert np.mean(mesh.point_data["pressure_mpa"][inner]) == pytest.approx(p_hyd, rel=0.03)

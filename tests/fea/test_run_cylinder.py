@@ -70,3 +70,29 @@ def test_convergence_order_under_refinement():
         errors.append(r["error_vs_closed_form"]["abs_error"])
     assert errors[0] > errors[1] > errors[2]
     assert observed_order(h, errors) > 1.5
+
+
+def test_cavity_area_equals_the_area_under_the_deformed_quadratic_arc():
+    # inner_radius_mm rests on the solver's cavity volume; recompute it independently as
+    # 1/2 integral (x dy - y dx) along the deformed P2 inner arc (nodes ordered by angle)
+    import numpy as np
+
+    from fea.benchmark import cavity_area_quadratic_arc
+    from fea.problem import solve
+    from fea.run import build_problem, build_region
+
+    data = tomllib.loads(EXAMPLE.read_text())
+    data["mesh"]["size_mm"] = 2.0
+    data["load"]["steps"] = 3
+    case = parse_case(data)
+    region = build_region(case)
+    solution = solve(build_problem(case, region), progress=False)
+    step = solution.steps[-1]
+    mesh = region.mesh
+    nodes = np.unique(mesh.dofs.get_facet_dofs(region.boundaries["inner"]).flatten())
+    X = mesh.doflocs[:, nodes]
+    order = np.argsort(np.arctan2(X[1], X[0]))
+    u = step.u.reshape(-1, 2)  # vector P2 DOFs interleave components per node
+    x = (X + u[nodes].T)[:, order].T
+    assert cavity_area_quadratic_arc(x) == pytest.approx(step.cavity_volumes_mm3["inner"],
+                                                         rel=1e-10)

@@ -163,3 +163,24 @@ def test_bad_mesh_size_is_rejected_before_meshing():
         mesh._check_size(0)
     with pytest.raises(ValueError, match="size-mm"):
         mesh._check_size(float("inf"))
+
+
+def test_fae_coarse_mesh_stl_and_tags(tmp_path):
+    # coarse (one element through the membrane) to stay fast; ribs and channels included
+    fae = FAEParameters()
+    with solids.gmsh_session():
+        built = solids.build_fae_model(fae)
+        cad = solids.physical_volume_mm3(built, "silicone")
+        mesh.apply_mesh_size(built, 5.0, thin_elements=1)
+        report = mesh.generate(built, 3, tmp_path / "fae.msh")
+        parts = {p["name"]: p for p in export.export_stl(built, tmp_path, "fae")}
+    assert report.min_scaled_jacobian > 0
+    for p in parts.values():
+        tm = trimesh.load(p["path"])
+        assert tm.is_watertight and tm.is_winding_consistent and tm.volume > 0
+    # silicone STL = CAD silicone + the coil volume the facets miss
+    missing = 3 * profile.coil_volume_mm3(fae.fau) - parts["coil"]["volume_mm3"]
+    assert missing > 0
+    assert parts["silicone"]["volume_mm3"] == pytest.approx(cad + missing, rel=0.005)
+    sk = mesh.read_skfem(tmp_path / "fae.msh")
+    assert {"cavity_L1", "cavity_L2", "cavity_L3", "base", "top"} <= set(sk.boundaries)

@@ -127,7 +127,7 @@ def test_partial_config_derives_model_values():
         ({"fae": {"layer": 3}}, "unknown key 'fae.layer'"),
         ({"robot": {"law": 1}}, "unknown key 'robot.law'"),
         ({"platform": {"thick_mm": 5}}, "thickness_mm, diameter_mm"),
-        ({"mold": {}}, "unknown key 'top level.mold'"),
+        ({"mold": {}}, "unknown section [mold]"),
         ({"fau": 3}, "[fau]"),
     ],
 )

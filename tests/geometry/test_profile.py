@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -143,7 +144,7 @@ def test_segments_cover_the_polygon_with_expected_names():
     assert names[:3] == ["base", "outer", "top"]
     assert [n for n in names if n.startswith("cavity")] == ["cavity_L3", "cavity_L2", "cavity_L1"]
     segs = profile.stack_segments(FAU, 3)
-    for a, b in zip(segs[:-1], segs[1:], strict=True):
+    for a, b in itertools.pairwise(segs):
         assert np.allclose(a.points[-1], b.points[0])
     assert np.allclose(segs[-1].points[-1], segs[0].points[0])
 

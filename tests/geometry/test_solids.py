@@ -63,7 +63,7 @@ def fae_cad():
 
 
 def test_fae_tags_and_channels_clear(fae_cad):
-    fae, built = fae_cad
+    _fae, built = fae_cad
     assert set(built.surfaces) == {"cavity_L1", "cavity_L2", "cavity_L3", "base", "top"}
     assert set(built.volumes) == {"silicone", "coil"}
     assert len(built.volumes["coil"]) == 3
