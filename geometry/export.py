@@ -192,6 +192,7 @@ def _build(params: Any, what: str, out: Path, fae: Any, size: float, thin_elemen
         "cavity_volume_mm3": profile.cavity_volume_mm3(fau),
         "cavity_volumes_mm3": built_info["cavity_volumes_mm3"],
         "cavity_areas_mm2": cad["cavity_areas_mm2"],
+        "pressurized_diameter_mm": fau.pressurized_diameter_mm,
         "bonding_area_mm2": profile.plane_connection_area_mm2(fau),
         "ring_connection_area_mm2": profile.ring_connection_area_mm2(fau),
         "bonding_area_ratio": profile.plane_connection_area_mm2(fau)

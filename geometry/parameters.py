@@ -147,7 +147,7 @@ class FAUParameters:
             f"fold_depth_mm + membrane width ({w:.3f}) < {R - m:g}",
         )
         # Spring coil inside the thick side wall, with castable silicone all around.
-        rc, rw, ri = dc / 2, dw / 2, R - ts
+        rw, ri = dw / 2, R - ts
         lo, hi = 2 * (ri + m + rw), 2 * (R - m - rw)
         _need(
             lo <= dc <= hi,
@@ -172,7 +172,6 @@ class FAUParameters:
             f"inlet_diameter_mm = {di} is not allowed: must be <= {2 * (ri - m):g} "
             "(inside the cavity with a castable margin)",
         )
-        del rc
 
     # -- derived sizes (mm) -------------------------------------------------------------
     @property
@@ -194,6 +193,13 @@ class FAUParameters:
         """Horizontal width of the folded membrane, ``t / cos(phi)`` for flank angle phi."""
         phi = math.atan2(self.fold_depth_mm, self.fold_half_pitch_mm)
         return self.expansion_wall_thickness_mm / math.cos(phi)
+
+    @property
+    def pressurized_diameter_mm(self) -> float:
+        """Diameter of the cavity's floor/ceiling, the area the pressure pushes the plates
+        apart with: ``2 (R - membrane width)``. The model's statics (eqs. 10-26) use the
+        FAE diameter D = ``outer_diameter_mm`` in ``pi P D^2 / 4``; this is smaller."""
+        return 2 * (self.outer_radius_mm - self.fold_wall_width_mm)
 
     @property
     def side_wall_z_range_mm(self) -> tuple[float, float]:

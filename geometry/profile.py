@@ -69,9 +69,7 @@ def _outer_side(fau: FAUParameters, z_base: float) -> np.ndarray:
 def cavity_outline(fau: FAUParameters, layer: int = 1, include_inlet: bool = True) -> np.ndarray:
     """Air region of FAU ``layer`` (1 = base), counter-clockwise, see module doc."""
     z_base = (layer - 1) * fau.height_mm
-    R, h, tp, he = fau.outer_radius_mm, fau.height_mm, fau.plate_thickness_mm, (
-        fau.expansion_zone_height_mm
-    )
+    h, tp, he = fau.height_mm, fau.plate_thickness_mm, fau.expansion_zone_height_mm
     w, ri = fau.fold_wall_width_mm, fau.side_wall_inner_radius_mm
     floor, ceiling = z_base + tp, z_base + h - tp
     inner_bottom = _fold_outer(fau, floor) - [w, 0.0]
@@ -87,7 +85,6 @@ def cavity_outline(fau: FAUParameters, layer: int = 1, include_inlet: bool = Tru
     pts += [[ri, z0], [ri, z1]]
     pts += inner_top.tolist()
     pts += [[0.0, ceiling]]
-    del R
     return np.asarray(pts, dtype=float)
 
 
@@ -105,8 +102,8 @@ def stack_segments(fau: FAUParameters, layers: int = 1) -> list[Segment]:
         # Silicone side = reversed air outline without its axis edge (last -> first point).
         cavity_part = cav[::-1]
         if k == 1:
-            # ends at the inlet: (rin, floor) -> (rin, 0) -> closes to base start
-            cavity_part = np.vstack([cavity_part[: -1]])
+            # ends at the inlet, (rin, floor) -> (rin, 0), where the base segment starts
+            cavity_part = cavity_part[:-1]
         top_of_axis = H if k == layers else k * h + fau.plate_thickness_mm
         axis = np.array([[0.0, top_of_axis], [0.0, cavity_part[0, 1]]])
         segs.append(Segment("axis", axis))

@@ -8,8 +8,8 @@ Construction (all lengths mm, z up, FAE axis along z):
   of the exact helix), one solid per FAU, physical volume ``coil`` (steel in the FEA);
 * layer ``j > 1`` is fed by a vertical channel at ``channel_radius_mm``, angle
   ``channel_angles_deg[j-2]``, from the base up into its cavity floor; in every lower FAU's
-  expansion zones a solid rib (a box clipped to the outer cylinder) is added to the silicone
-  where the channel passes, so the channel runs through silicone only
+  expansion zones a rib (a box) is cut out of the cavity where the channel passes, so the
+  channel runs through silicone only
   (:func:`channel_clearances` measures that on the solids);
 * all pieces are fragmented into one conformal model; the air volumes are then deleted, their
   faces stay as the cavity surfaces.
@@ -138,19 +138,17 @@ def _coil(fau: FAUParameters, z_base: float) -> int:
 
 
 def _rib(fau: FAUParameters, width_mm: float, angle_rad: float, z0: float, z1: float) -> int:
-    """Solid rib across an expansion zone at ``angle_rad`` (a box, radially ``ri - m`` to
-    ``R + m/2``).
-
-    It stands ``m/2`` proud of the outer cylinder on purpose: a rib clipped exactly to the
-    cylinder let OCC merge its face into the FAU's outer cylinder, which gmsh then failed to
-    mesh (broken seam loop).
-    """
+    """Box of tangential width ``width_mm`` at ``angle_rad`` from ``r_i - min_wall_mm`` to
+    beyond the outer radius, over one expansion zone: cut from the lower cavity's air, it
+    becomes a solid silicone rib that carries a channel. The outer shape is unchanged (the
+    rib is never fused into the envelope: a rib face on the outer cylinder broke gmsh's
+    meshing of that face)."""
     import gmsh
 
     occ = gmsh.model.occ
     ri, R, m = fau.side_wall_inner_radius_mm, fau.outer_radius_mm, fau.min_wall_mm
     x0 = ri - m  # a ledge of a castable size, no sliver at r = ri
-    tag = occ.addBox(x0, -width_mm / 2, z0, R + m / 2 - x0, width_mm, z1 - z0)
+    tag = occ.addBox(x0, -width_mm / 2, z0, R + 1.0 - x0, width_mm, z1 - z0)
     occ.rotate([(3, tag)], 0, 0, 0, 0, 0, 1, angle_rad)
     return tag
 
@@ -200,10 +198,6 @@ def _stack(fae: FAEParameters, z_start: float = 0.0, ribs: bool = True) -> _Stac
                 a = math.radians(fae.channel_angles_deg[j - 2])
                 for z0, z1 in _fold_zone_z(fau, k):
                     rib_tags[k].append(_rib(fau, fae.rib_width_mm, a, z0, z1))
-        all_ribs = [(3, t) for ts in rib_tags.values() for t in ts]
-        if all_ribs:
-            out, _ = occ.fuse([(3, envelope)], all_ribs, removeObject=True, removeTool=False)
-            envelope = out[0][1]
     for k in range(1, n + 1):
         cav = revolve_polygon(profile.cavity_outline(fau, k, include_inlet=(k == 1)), seam)
         if k == 1 and z_start < 0:
@@ -321,10 +315,24 @@ def _assemble(
     return built
 
 
+def _annotate(
+    built: BuiltModel,
+    fau: FAUParameters,
+    zones: list[tuple[float, ...]],
+    clearance: dict[str, float],
+    air_volumes: dict[str, float],
+) -> BuiltModel:
+    """Attach what meshing and reporting need to a freshly assembled model."""
+    built.fold_zones = zones
+    built.wire_diameter_mm = fau.wire_diameter_mm
+    built.thin_wall_mm = fau.expansion_wall_thickness_mm
+    built.channel_clearance = clearance
+    built.cavity_volumes_mm3 = air_volumes
+    return built
+
+
 def build_fae_model(fae: FAEParameters, kind: str = "fae") -> BuiltModel:
     """Build an FAE (``kind="fau"`` for ``layers == 1``) in the current gmsh model."""
-    import gmsh
-
     parts = _stack(fae)
     clearance = channel_clearances_current(fae, parts)
     air_volumes = {f"L{k}": _volume(t) for k, t in parts.air.items()}
@@ -335,13 +343,7 @@ def build_fae_model(fae: FAEParameters, kind: str = "fae") -> BuiltModel:
         0.0,
         fae.height_mm,
     )
-    built.fold_zones = parts.fold_zones
-    built.wire_diameter_mm = fae.fau.wire_diameter_mm
-    built.thin_wall_mm = fae.fau.expansion_wall_thickness_mm
-    built.channel_clearance = clearance
-    built.cavity_volumes_mm3 = air_volumes
-    del gmsh
-    return built
+    return _annotate(built, fae.fau, parts.fold_zones, clearance, air_volumes)
 
 
 def build_fau_model(fau: FAUParameters) -> BuiltModel:
@@ -376,13 +378,7 @@ def build_robot_model(params: RobotGeometryParameters) -> BuiltModel:
     solids["platform_fixed"] = [occ.addCylinder(0, 0, -tpl, 0, 0, tpl, rp)]
     solids["platform_moving"] = [occ.addCylinder(0, 0, H, 0, 0, tpl, rp)]
     built = _assemble("robot", solids, air, -tpl, H + tpl)
-    built.fold_zones = zones
-    built.wire_diameter_mm = fau.wire_diameter_mm
-    built.thin_wall_mm = fau.expansion_wall_thickness_mm
-    built.channel_clearance = clearance
-    built.cavity_volumes_mm3 = air_volumes
-    del gmsh
-    return built
+    return _annotate(built, fau, zones, clearance, air_volumes)
 
 
 # -- channel routing check -----------------------------------------------------------------

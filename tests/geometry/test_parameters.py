@@ -160,3 +160,17 @@ def test_parameters_are_immutable():
     with pytest.raises(AttributeError):
         fau.height_mm = 30.0  # type: ignore[misc]
     assert replace(fau, height_mm=30.0).height_mm == 30.0
+
+
+def test_model_diameter_is_the_outer_not_the_pressurized_diameter():
+    # The paper's statics use pi P D^2 / 4 with "the FAE's diameter" D; the model takes
+    # D = 30 mm = the outer diameter. The plates of this FAU are pushed apart only over the
+    # cavity floor, 2 (R - membrane width) = 26.25 mm: the model's pressure force is
+    # (30 / 26.25)^2 = 1.31 times larger. Kept as a documented inconsistency (the paper does
+    # not say which diameter it means).
+    fau, robot = FAUParameters(), RobotParameters()
+    assert robot.fae_diameter_mm == fau.outer_diameter_mm
+    assert fau.pressurized_diameter_mm == pytest.approx(2 * (15.0 - 1.2 / math.cos(
+        math.atan(1.5 / 1.25))))
+    assert (robot.fae_diameter_mm / fau.pressurized_diameter_mm) ** 2 == pytest.approx(
+        1.306, abs=1e-3)

@@ -7,6 +7,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import strategies as st
 
 from geometry import profile
 from geometry.parameters import FAUParameters
@@ -163,3 +165,34 @@ def test_coil_volume_pappus_for_pipe():
     fau = FAUParameters()
     length = fau.coil_turns * math.sqrt((math.pi * 26.5) ** 2 + 2.0**2)
     assert profile.coil_volume_mm3(fau) == pytest.approx(math.pi * 0.25 * length)
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.filter_too_much])
+@given(
+    D=st.floats(20.0, 50.0), h=st.floats(18.0, 40.0), tp=st.floats(1.0, 4.0),
+    ts=st.floats(3.0, 9.0), he=st.floats(3.0, 7.0), te=st.floats(1.0, 2.0),
+    n=st.integers(1, 3), d=st.floats(0.3, 2.5), layers=st.integers(1, 4),
+)
+def test_profile_identities_hold_for_any_valid_parameters(D, h, tp, ts, he, te, n, d, layers):
+    try:
+        fau = FAUParameters(
+            outer_diameter_mm=D, height_mm=h, plate_thickness_mm=tp, side_wall_thickness_mm=ts,
+            expansion_zone_height_mm=he, expansion_wall_thickness_mm=te, fold_count=n,
+            fold_depth_mm=d, coil_diameter_mm=D - ts, wire_diameter_mm=0.8,
+            coil_pitch_mm=1.9,
+        )
+    except ValueError:
+        assume(False)
+        return
+    sil = profile.silicone_outline(fau, layers)
+    assert profile.polygon_area_mm2(sil) > 0
+    air = profile.pappus_volume_mm3(profile.cavity_outline(fau, 1, include_inlet=True))
+    air += (layers - 1) * profile.cavity_volume_mm3(fau)
+    env = profile.pappus_volume_mm3(profile.envelope_outline(fau, layers))
+    assert profile.pappus_volume_mm3(sil) + air == pytest.approx(env, rel=1e-10)
+    R = D / 2
+    groove = 2 * math.pi * (R - d / 3) * (d * he / n / 2)
+    assert env == pytest.approx(layers * (math.pi * R * R * h - 2 * n * groove), rel=1e-10)
+    # cavity surface area is at least the area of its floor + ceiling discs
+    r_floor = R - fau.fold_wall_width_mm
+    assert profile.cavity_surface_area_mm2(fau) > 2 * math.pi * r_floor**2 - 1e-6
