@@ -103,9 +103,12 @@ class NewtonSolver:
         self.ff = None
         self.fc = s.pattern.block(s.free_map, s.con_map)
         self.con = s.dirichlet.dofs
+        self.free_u = s.free_dofs < s.n_u  # displacement dofs among the free dofs
         w = s.cell.weight.sum(axis=1)
         volume = float(w.sum())
-        mu = float(np.sum(2.0 * s.mf.c10 * w) / volume)
+        # the softest material's modulus: a volume mean is dominated by a steel coil (2 % of
+        # the volume raised the floor 1e4-fold above the cavity load, loosening the test)
+        mu = float(2.0 * s.mf.c10.min())
         # force ~ stress * area; plane strain: per unit thickness, area ~ L
         area = np.sqrt(volume) if s.analysis == "plane_strain" else volume ** (2.0 / 3.0)
         self.force_floor = FORCE_FLOOR * mu * area
@@ -181,6 +184,7 @@ class NewtonSolver:
         norms: list[float] = []
         merit, parts = self._norms(ev, x, t)
         reference = None  # merit after the first iteration, for divergence detection
+        energy_ref = 0.0  # largest |dx_u . R_u| of this step's iterations (energy criterion)
         for it in range(1, p.max_newton_iterations + 1):
             dc = target_c - x[self.con]
             rhs = -ev.residual[s.free_dofs]
@@ -195,14 +199,22 @@ class NewtonSolver:
             dx[self.con] = dc
             # skip the tangent of a trial that the quadratic rate predicts to be converged
             likely_done = 10.0 * merit < p.tolerance
-            slope = float(dxf @ ev.residual[s.free_dofs])
+            r_free = ev.residual[s.free_dofs]
+            slope = float(dxf @ r_free)
+            energy = abs(float(dxf[self.free_u] @ r_free[self.free_u]))
+            # energy criterion: the error of the iterate, in the stiffness-weighted norm, fell
+            # by tol^2 against the step's largest (the first one of a pressure step; 0 at the
+            # first iterate of a displacement-driven step, whose residual is 0 there)
+            energy_done = 0.0 < energy <= p.tolerance**2 * energy_ref
+            energy_ref = max(energy_ref, energy)
             trial, trial_ev, reason = self._line_search(x, dx, t, merit, not likely_done, slope)
             if trial is None:
                 return StepOutcome(False, x, ev, it, norms, reason)
             x, ev = trial, trial_ev
             merit, parts = self._norms(ev, x, t)
             norms.append(float(np.sqrt(merit)))
-            done = all(v <= p.tolerance for v in parts)
+            done = (parts[0] <= p.tolerance or energy_done) and all(
+                v <= p.tolerance for v in parts[1:])
             done = done and not np.any(target_c - x[self.con])
             if done:
                 return StepOutcome(True, x, ev, it, norms)

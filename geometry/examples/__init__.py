@@ -1,0 +1,1 @@
+"""Example geometry configurations (TOML), shipped as package data."""
