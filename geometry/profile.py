@@ -211,3 +211,24 @@ def ring_connection_area_mm2(fau: FAUParameters, ring_width_mm: float | None = N
     if not 0 < t <= R:
         raise ValueError(f"ring_width_mm = {t} is not allowed: must be in (0, {R}]")
     return math.pi * (R**2 - (R - t) ** 2)
+
+
+def fold_zone_z_mm(fau: FAUParameters, layer: int = 1) -> list[tuple[float, float]]:
+    """The (z_low, z_high) spans (mm) of FAU ``layer``'s two expansion zones in its FAE stack."""
+    zb = (layer - 1) * fau.height_mm
+    tp, he, h = fau.plate_thickness_mm, fau.expansion_zone_height_mm, fau.height_mm
+    return [(zb + tp, zb + tp + he), (zb + h - tp - he, zb + h - tp)]
+
+
+def rib_box_mm(
+    fau: FAUParameters, width_mm: float, z_low: float, z_high: float
+) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+    """Corners (lo, hi) of one channel rib before its rotation about z (x is radial, mm).
+
+    The rib runs from ``r_i - min_wall_mm`` (a castable ledge, no sliver at r = r_i) to 1 mm
+    beyond the outer radius, ``width_mm`` wide tangentially, over one expansion zone. The CAD
+    solids (gmsh) and the mold cast model (manifold3d) both cut this box.
+    """
+    x0 = fau.side_wall_inner_radius_mm - fau.min_wall_mm
+    half = width_mm / 2.0
+    return (x0, -half, z_low), (fau.outer_radius_mm + 1.0, half, z_high)

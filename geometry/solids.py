@@ -138,17 +138,15 @@ def _coil(fau: FAUParameters, z_base: float) -> int:
 
 
 def _rib(fau: FAUParameters, width_mm: float, angle_rad: float, z0: float, z1: float) -> int:
-    """Box of tangential width ``width_mm`` at ``angle_rad`` from ``r_i - min_wall_mm`` to
-    beyond the outer radius, over one expansion zone: cut from the lower cavity's air, it
-    becomes a solid silicone rib that carries a channel. The outer shape is unchanged (the
-    rib is never fused into the envelope: a rib face on the outer cylinder broke gmsh's
-    meshing of that face)."""
+    """The channel rib :func:`geometry.profile.rib_box_mm` at ``angle_rad`` over one
+    expansion zone: cut from the lower cavity's air, it becomes a solid silicone rib that
+    carries a channel. The outer shape is unchanged (the rib is never fused into the
+    envelope: a rib face on the outer cylinder broke gmsh's meshing of that face)."""
     import gmsh
 
     occ = gmsh.model.occ
-    ri, R, m = fau.side_wall_inner_radius_mm, fau.outer_radius_mm, fau.min_wall_mm
-    x0 = ri - m  # a ledge of a castable size, no sliver at r = ri
-    tag = occ.addBox(x0, -width_mm / 2, z0, R + 1.0 - x0, width_mm, z1 - z0)
+    (x0, y0, zlo), (x1, y1, zhi) = profile.rib_box_mm(fau, width_mm, z0, z1)
+    tag = occ.addBox(x0, y0, zlo, x1 - x0, y1 - y0, zhi - zlo)
     occ.rotate([(3, tag)], 0, 0, 0, 0, 0, 1, angle_rad)
     return tag
 
@@ -166,12 +164,6 @@ def _channel(fae: FAEParameters, layer: int, z_start: float) -> int:
         r * math.cos(a), r * math.sin(a), z_start, 0, 0, z_floor + 0.5 - z_start,
         fae.channel_diameter_mm / 2,
     )
-
-
-def _fold_zone_z(fau: FAUParameters, layer: int) -> list[tuple[float, float]]:
-    zb = (layer - 1) * fau.height_mm
-    tp, he, h = fau.plate_thickness_mm, fau.expansion_zone_height_mm, fau.height_mm
-    return [(zb + tp, zb + tp + he), (zb + h - tp - he, zb + h - tp)]
 
 
 @dataclass
@@ -196,7 +188,7 @@ def _stack(fae: FAEParameters, z_start: float = 0.0, ribs: bool = True) -> _Stac
         for k in range(1, n):  # FAU k carries the channels of layers k+1..n
             for j in range(k + 1, n + 1):
                 a = math.radians(fae.channel_angles_deg[j - 2])
-                for z0, z1 in _fold_zone_z(fau, k):
+                for z0, z1 in profile.fold_zone_z_mm(fau, k):
                     rib_tags[k].append(_rib(fau, fae.rib_width_mm, a, z0, z1))
     for k in range(1, n + 1):
         cav = revolve_polygon(profile.cavity_outline(fau, k, include_inlet=(k == 1)), seam)
@@ -214,7 +206,11 @@ def _stack(fae: FAEParameters, z_start: float = 0.0, ribs: bool = True) -> _Stac
         air[k] = cav
     coils = [_coil(fau, (k - 1) * fau.height_mm) for k in range(1, n + 1)]
     R = fau.outer_radius_mm + 0.5
-    zones = [(-R, -R, z0, R, R, z1) for k in range(1, n + 1) for z0, z1 in _fold_zone_z(fau, k)]
+    zones = [
+        (-R, -R, z0, R, R, z1)
+        for k in range(1, n + 1)
+        for z0, z1 in profile.fold_zone_z_mm(fau, k)
+    ]
     return _StackParts(envelope, air, coils, zones)
 
 

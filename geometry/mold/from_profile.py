@@ -1,4 +1,4 @@
-"""Cast models of the FAU and the FAE built from the solids helper's profile and parameters.
+"""Cast models of the FAU and the FAE built from the FAU profile and parameters.
 
 The axisymmetric parts (envelope, cavities with the axial inlet, wire sections) come from
 :mod:`geometry.profile`; the parts that are not axisymmetric are added here from the
@@ -10,7 +10,7 @@ parameters' documented meaning (:mod:`geometry.parameters`):
 * the *channel ribs*: where that bore crosses a lower layer's expansion zones, solid silicone
   replaces the cavity: a box of tangential width ``rib_width_mm`` from ``r_i - min_wall_mm``
   (``r_i`` the side wall's inner radius) outwards over the height of each expansion zone, as
-  in :mod:`geometry.solids` (``_rib``);
+  the same box as the CAD solids (:func:`geometry.profile.rib_box_mm`);
 * the coil: a helix from the bottom of ``FAUParameters.coil_z_range_mm`` with
   ``coil_turns`` turns at ``coil_pitch_mm`` (phase 0 at +x).
 
@@ -43,16 +43,10 @@ def _print_diameter_mm(channel_diameter_mm: float, settings: MoldSettings) -> fl
 def _rib_slabs(fae: FAEParameters, azimuth_rad: float, layer: int) -> object:
     """The channel ribs at ``azimuth_rad`` across both expansion zones of FAU ``layer``."""
     fau = fae.fau
-    r_in = fau.side_wall_inner_radius_mm - fau.min_wall_mm
-    half = fae.rib_width_mm / 2
-    zb, tp, he, h = (
-        (layer - 1) * fau.height_mm,
-        fau.plate_thickness_mm,
-        (fau.expansion_zone_height_mm),
-        fau.height_mm,
-    )
-    zones = ((zb + tp, zb + tp + he), (zb + h - tp - he, zb + h - tp))
-    slabs = [box((r_in, -half, lo), (fau.outer_radius_mm + 1.0, half, hi)) for lo, hi in zones]
+    slabs = [
+        box(*profile.rib_box_mm(fau, fae.rib_width_mm, lo, hi))
+        for lo, hi in profile.fold_zone_z_mm(fau, layer)
+    ]
     return rotate_z(union_all(slabs), azimuth_rad)
 
 

@@ -150,7 +150,7 @@ def test_axisymmetric_volume_and_thin_wall_resolution(axisym):
     zc = p[1].mean(axis=0)
     in_fold = np.zeros_like(zc, dtype=bool)
     for k in range(n):
-        for z0, z1 in solids._fold_zone_z(fau, k + 1):
+        for z0, z1 in profile.fold_zone_z_mm(fau, k + 1):
             in_fold |= (zc > z0 + 0.2) & (zc < z1 - 0.2)
     in_fold &= rc > fau.outer_radius_mm - fau.fold_depth_mm - fau.fold_wall_width_mm
     edges = np.stack([np.linalg.norm(p[:, i] - p[:, (i + 1) % 3], axis=0) for i in range(3)])
