@@ -8,24 +8,16 @@ flags override the file. Everything is validated before any boolean work.
 from __future__ import annotations
 
 import argparse
-import tomllib
-from pathlib import Path
 from typing import Any
 
 
 def _read_config(path: str | None) -> tuple[Any, dict]:
     """Geometry parameters and the ``[mold]`` table of the CONFIG file (defaults without)."""
-    from geometry.parameters import DEFAULT_GEOMETRY, parameters_from_dict
+    from geometry.parameters import DEFAULT_GEOMETRY, parameters_from_dict, read_toml
 
     if path is None:
         return DEFAULT_GEOMETRY, {}
-    p = Path(path)
-    if not p.is_file():
-        raise ValueError(f"CONFIG = {str(p)!r} is not allowed: no such file")
-    try:
-        data = tomllib.loads(p.read_text(encoding="utf-8"))
-    except tomllib.TOMLDecodeError as exc:
-        raise ValueError(f"CONFIG = {str(p)!r} is not valid TOML: {exc}") from exc
+    data = read_toml(path)
     mold = data.pop("mold", {})
     if not isinstance(mold, dict):
         raise ValueError("[mold] is not allowed as a value: must be a table")

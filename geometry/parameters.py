@@ -433,16 +433,20 @@ def parameters_from_dict(data: dict[str, Any]) -> RobotGeometryParameters:
     return RobotGeometryParameters(fae=fae, robot=robot, **plat)
 
 
-def load_config(path: str | Path) -> RobotGeometryParameters:
-    """Read and validate a geometry TOML file (see :func:`parameters_from_dict`)."""
+def read_toml(path: str | Path) -> dict[str, Any]:
+    """The tables of a CONFIG TOML file; a missing or malformed file is a ``ValueError``."""
     p = Path(path)
     if not p.is_file():
         raise ValueError(f"CONFIG = {str(p)!r} is not allowed: no such file")
     try:
-        data = tomllib.loads(p.read_text(encoding="utf-8"))
+        return tomllib.loads(p.read_text(encoding="utf-8"))
     except tomllib.TOMLDecodeError as exc:
         raise ValueError(f"CONFIG = {str(p)!r} is not valid TOML: {exc}") from exc
-    return parameters_from_dict(data)
+
+
+def load_config(path: str | Path) -> RobotGeometryParameters:
+    """Read and validate a geometry TOML file (see :func:`parameters_from_dict`)."""
+    return parameters_from_dict(read_toml(path))
 
 
 DEFAULT_GEOMETRY = RobotGeometryParameters()
