@@ -8,6 +8,7 @@ flags override the file. Everything is validated before any boolean work.
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 from typing import Any
 
 
