@@ -29,7 +29,12 @@ def render_preview(stl_parts: list[dict], path: str | Path, size_px: int = 900) 
             surf, color=COLOURS.get(part["name"], "#cccccc"), opacity=opacity,
             smooth_shading=False, label=part["name"],
         )
-    plotter.add_legend(bcolor="white", size=(0.3, 0.12), loc="lower right")
+    # One text line per part: VTK's legend box clips its labels at this window size.
+    for row, part in enumerate(stl_parts):
+        plotter.add_text(
+            part["name"], position=(12, size_px - 36 - 28 * row), font_size=14,
+            color=COLOURS.get(part["name"], "#888888"),
+        )
     plotter.view_isometric()
     plotter.camera.elevation = -10
     out = Path(path)
