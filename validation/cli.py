@@ -21,6 +21,7 @@ import argparse
 import importlib
 import json
 import math
+import re
 import sys
 from collections.abc import Callable, Sequence
 from typing import Any, NoReturn
@@ -37,8 +38,21 @@ GROUPS: dict[str, tuple[str, str]] = {
 VALIDATION_MODULE = "validation.commands"
 
 
+_NUMBER = r"-?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
+_NEGATIVE_NUMBERS = re.compile(rf"^-(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?(?:,{_NUMBER})*$")
+
+
 class OneLineErrorParser(argparse.ArgumentParser):
-    """Argument parser whose errors are one line naming the flag, then exit code 2."""
+    """Argument parser whose errors are one line naming the flag, then exit code 2.
+
+    Values that look like negative numbers or comma lists of numbers (``-20,35,80``) are
+    taken as values, not as flags, so ``--position-mm -20,35,80`` works.
+    """
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        # argparse's own matcher accepts only one number; ours accepts comma lists of them.
+        self._negative_number_matcher = _NEGATIVE_NUMBERS
 
     def error(self, message: str) -> NoReturn:
         self.exit(2, f"{self.prog}: error: {message} (see '{self.prog} --help')\n")
@@ -119,7 +133,10 @@ def build_parser() -> argparse.ArgumentParser:
 def run(argv: Sequence[str] | None = None) -> int:
     """Parse ``argv``, run the chosen handler and print its result; return the exit code."""
     parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # --help, or a one-line usage error already printed
+        return int(exc.code or 0) if not isinstance(exc.code, str) else 2
     handler: Callable[[argparse.Namespace], dict] | None = getattr(args, "handler", None)
     if handler is None:
         (getattr(args, "group_parser", None) or parser).print_help(sys.stderr)

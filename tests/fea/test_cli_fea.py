@@ -79,9 +79,7 @@ def test_subprocess_prints_exactly_one_json_object(tmp_path):
 
 
 def test_help_lists_commands(capsys):
-    with pytest.raises(SystemExit) as info:
-        run(["fea", "--help"])
-    assert info.value.code == 0
+    assert run(["fea", "--help"]) == 0
     out = capsys.readouterr().out
     for command in ("run", "bench", "fit-material"):
         assert command in out

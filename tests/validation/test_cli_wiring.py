@@ -56,9 +56,7 @@ def test_runtime_error_exit_1(monkeypatch, capsys):
 
 
 def test_argparse_errors_are_one_line(monkeypatch, capsys):
-    with pytest.raises(SystemExit) as exc:
-        _run_with(monkeypatch, lambda a: {}, ["probe", "--value", "abc"])
-    assert exc.value.code == 2
+    assert _run_with(monkeypatch, lambda a: {}, ["probe", "--value", "abc"]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1
     assert "--value" in err and "abc" in err
@@ -76,3 +74,21 @@ def test_console_script_help_runs_in_subprocess():
     assert proc.returncode == 0
     for group in ("model", "geometry", "fea", "rig"):
         assert group in proc.stdout
+
+
+def test_negative_comma_lists_are_values_not_flags(monkeypatch, capsys):
+    common = argparse.ArgumentParser(add_help=False)
+    parser = cli.OneLineErrorParser(prog="pasoro")
+    sub = parser.add_subparsers(parser_class=cli.OneLineErrorParser)
+    p = sub.add_parser("probe", parents=[common])
+    p.add_argument("--position-mm")
+    p.add_argument("--scale", type=float)
+    args = parser.parse_args(["probe", "--position-mm", "-20,35.5,-8e1", "--scale", "-.5"])
+    assert args.position_mm == "-20,35.5,-8e1" and args.scale == -0.5
+    with pytest.raises(SystemExit):
+        parser.parse_args(["probe", "--position-mm", "-x"])  # still an unknown flag
+
+
+def test_run_returns_exit_code_for_usage_errors(capsys):
+    assert cli.run(["model", "forward", "--no-such-flag"]) == 2
+    assert cli.run(["--help"]) == 0
