@@ -164,8 +164,41 @@ def cavity_area_quadratic_arc(points: np.ndarray) -> float:
     return area
 
 
-def felupe_cylinder(n_radial: int, n_theta: int, steps: int = 5) -> dict:
-    """FElupe's plane-strain thick cylinder (three-field u/p/J, quad9), timed end to end."""
+class mkl_threads:  # noqa: N801 (a context manager used like a function)
+    """Run a block with MKL (pardiso) limited to ``n`` threads, then restore the setting.
+
+    pasoro uses one MKL thread below ``fea.linear_solver.SINGLE_THREAD_BELOW`` unknowns; the
+    benchmark also times FElupe that way, so the ratio is against FElupe's faster setting.
+    """
+
+    def __init__(self, n: int) -> None:
+        self.n, self.lib, self.before = n, None, 0
+
+    def __enter__(self) -> mkl_threads:
+        try:
+            import pypardiso
+
+            self.lib = pypardiso.ps.libmkl
+        except (ImportError, AttributeError):
+            return self
+        self.before = self.lib.MKL_Get_Max_Threads()
+        self.lib.MKL_Set_Num_Threads(self.n)
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        if self.lib is not None:
+            self.lib.MKL_Set_Num_Threads(self.before)
+
+
+def felupe_cylinder(n_radial: int, n_theta: int, steps: int = 5, threads: int | None = None
+                    ) -> dict:
+    """FElupe's plane-strain thick cylinder (three-field u/p/J, quad9), timed end to end;
+    ``threads``: MKL threads for its pardiso solves (None: MKL's default, all cores)."""
+    if threads is not None:
+        with mkl_threads(threads):
+            result = felupe_cylinder(n_radial, n_theta, steps)
+        result["mkl_threads"] = threads
+        return result
     import felupe as fem
 
     start = time.perf_counter()
@@ -357,19 +390,28 @@ def run_benchmark(quick: bool = False, progress: bool = True) -> dict:
         say(f"timing the picks interleaved, {repeats} times each")
         times = interleaved_wall_times(
             {"pasoro": lambda: pasoro_inflation("thick_cylinder", size, CYLINDER_PRESSURE_KPA),
-             "felupe": lambda: felupe_cylinder(*level)},
+             "felupe": lambda: felupe_cylinder(*level),
+             "felupe_1_thread": lambda: felupe_cylinder(*level, threads=1)},
             repeats,
         )
         cylinder["wall_times"] = times
+        # the peer's faster MKL setting (by median) is the one compared against
+        peer = min(("felupe", "felupe_1_thread"), key=lambda k: times[k]["median_s"])
+        cylinder["felupe_setting"] = ("MKL default threads" if peer == "felupe"
+                                      else "MKL 1 thread")
         for name in ("pasoro", "felupe"):
-            cylinder[name]["wall_s"] = times[name]["min_s"]
+            cylinder[name]["wall_s"] = times[name if name == "pasoro" else peer]["min_s"]
+        cylinder["felupe"]["linear_solver"] += f" ({cylinder['felupe_setting']})"
         cylinder["wall_ratio_pasoro_over_felupe"] = (
-            times["pasoro"]["min_s"] / times["felupe"]["min_s"]
+            times["pasoro"]["min_s"] / times[peer]["min_s"]
         )
-        cylinder["wall_ratio_median"] = times["pasoro"]["median_s"] / times["felupe"]["median_s"]
+        cylinder["wall_ratio_median"] = times["pasoro"]["median_s"] / times[peer]["median_s"]
         cylinder["solve_ratio_pasoro_over_felupe"] = (
-            times["pasoro"]["solve_min_s"] / times["felupe"]["solve_min_s"]
+            times["pasoro"]["solve_min_s"] / times[peer]["solve_min_s"]
         )
+        cylinder["wall_ratio_vs_each_setting"] = {
+            k: times["pasoro"]["median_s"] / times[k]["median_s"]
+            for k in ("felupe", "felupe_1_thread")}
     else:
         cylinder["felupe_skipped"] = reason
         say(reason)

@@ -8,6 +8,13 @@ pattern and kept between Newton iterations and load steps: only the numerical fa
 changes. Fallback where pypardiso does not import: SciPy's SuperLU (``splu``), which is much
 slower on 3D systems (DESIGN.md: 3.8 s vs 0.18 s at 12k DOFs).
 
+pardiso is called through ctypes here (pypardiso's library handle and state), with the
+1-based int32 structure converted once per pattern instead of per call, and on one MKL
+thread below ``SINGLE_THREAD_BELOW`` unknowns (small systems gain nothing from a second
+thread, and lose up to 15x when the other core is busy: MKL's threads spin-wait for it). In
+symmetric mode the system assembles straight into the free-free upper triangle
+(``SubPattern.target``, ``System.reduce_output``), so the matrix is not gathered per iteration.
+
 Symmetry is decided by the caller (``fea.newton``): the hyperelastic tangent is symmetric;
 a follower pressure is symmetric after assembly only for a closed cavity (possibly closed by
 symmetry planes); it is tested numerically on the first loaded tangent.
@@ -15,6 +22,8 @@ symmetry planes); it is tested numerically on the first loaded tangent.
 
 from __future__ import annotations
 
+import contextlib
+import ctypes
 import glob
 import os
 import sys
@@ -103,10 +112,12 @@ class SparsePattern:
             out.append(self.position[start + e0 * stride : stop])
         return np.concatenate(out) if out else np.zeros(0, dtype=np.int64)
 
-    def partial_data(self, positions: np.ndarray, values: list[np.ndarray]) -> np.ndarray:
-        """CSR data of some blocks' values (``positions`` from ``positions``)."""
+    def partial_data(self, positions: np.ndarray, values: list[np.ndarray],
+                     size: int | None = None) -> np.ndarray:
+        """CSR data of some blocks' values (``positions`` from ``positions``, or remapped into
+        another layout of ``size`` entries)."""
         return np.bincount(positions, weights=np.concatenate([v.ravel() for v in values]),
-                           minlength=self.nnz)
+                           minlength=self.nnz if size is None else size)
 
     def csr_data(self, values: list[np.ndarray]) -> np.ndarray:
         """CSR data from the per-block values (in the blocks' order and layout).
@@ -128,18 +139,33 @@ class SparsePattern:
         ncols = int(col_map.max()) + 1 if col_map.size else 0
         indptr = np.concatenate(([0], np.cumsum(np.bincount(r[select], minlength=nrows))))
         return SubPattern(select, c[select].astype(np.int32), indptr.astype(np.int32),
-                          (nrows, ncols))
+                          (nrows, ncols), self.nnz)
 
 
 class SubPattern:
     """A CSR sub-block of a SparsePattern: the data positions it gathers and its structure."""
 
     def __init__(self, select: np.ndarray, indices: np.ndarray, indptr: np.ndarray,
-                 shape: tuple[int, int]) -> None:
+                 shape: tuple[int, int], parent_nnz: int) -> None:
         self.select, self.indices, self.indptr, self.shape = select, indices, indptr, shape
+        self.parent_nnz = parent_nnz
+        self.direct = False  # data is already in this layout (see ``target``)
+
+    def target(self) -> np.ndarray:
+        """Parent entry -> position in this block's data, ``nnz`` for dropped entries."""
+        out = np.full(self.parent_nnz, self.select.size, dtype=np.int64)
+        out[self.select] = np.arange(self.select.size)
+        return out
+
+    def target_data(self, data: np.ndarray) -> np.ndarray:
+        """The parent's data converted to this layout (with the dump slot)."""
+        return np.append(data[self.select], 0.0)
 
     def matrix(self, data: np.ndarray) -> sp.csr_matrix:
-        m = sp.csr_matrix((data[self.select], self.indices, self.indptr), shape=self.shape)
+        """CSR matrix from the parent's data, or from this layout's own (``direct``; the
+        last entry is the dump slot of dropped entries)."""
+        values = data[: self.select.size] if self.direct else data[self.select]
+        m = sp.csr_matrix((values, self.indices, self.indptr), shape=self.shape)
         m.has_sorted_indices = True  # rows of the parent are sorted by column
         return m
 
@@ -165,6 +191,12 @@ def pardiso_available() -> bool:
     return True
 
 
+#: Below this many unknowns pardiso runs on one MKL thread: on 2.8k-DOF cylinders two threads
+#: made the 15 factorizations+solves 0.04 s idle but 0.61 s while another process kept one
+#: core busy (MKL's threads spin-wait for the busy core); 1 thread: 0.04 s in both cases.
+SINGLE_THREAD_BELOW = 20000
+
+
 class LinearSolverError(RuntimeError):
     """The factorization or the solve failed (singular matrix, solver error)."""
 
@@ -177,6 +209,7 @@ class DirectSolver:
         self.symmetric = symmetric
         self._analysed = False
         self._lu = None
+        self._A = None
         self.analysis_s = 0.0  # time of the one-off symbolic analysis (pardiso phase 11)
         if kind == "pardiso":
             from pypardiso import PyPardisoSolver
@@ -214,6 +247,10 @@ class DirectSolver:
             except RuntimeError as err:  # "Factor is exactly singular"
                 raise LinearSolverError(f"superlu: {err}") from err
             return
+        if self._A is None or A.indptr is not self._A.indptr:
+            # pardiso takes 1-based int32 structure: convert once per pattern, not per call
+            self._ia = (A.indptr + 1).astype(np.int32)
+            self._ja = (A.indices + 1).astype(np.int32)
         self._A = A
         if not self._analysed:
             t0 = time.perf_counter()
@@ -232,23 +269,38 @@ class DirectSolver:
         return x
 
     def _call(self, phase: int, b: np.ndarray) -> np.ndarray:
-        from pypardiso.pardiso_wrapper import PyPardisoError
-
+        """One pardiso phase on the current matrix (pypardiso's state and library; our own
+        call so the structure arrays are not re-converted every time)."""
         p = self._pardiso
-        p.set_phase(phase)
+        A = self._A
+        b = np.asfortranarray(b, dtype=float)
+        x = np.zeros_like(b)
+        error = ctypes.c_int32(0)
+        i32, f64 = ctypes.POINTER(ctypes.c_int32), ctypes.POINTER(ctypes.c_double)
+        mkl = p.libmkl
+        before = mkl.MKL_Set_Num_Threads_Local(
+            ctypes.c_int(1 if A.shape[0] < SINGLE_THREAD_BELOW else 0))
         try:
-            x = p._call_pardiso(self._A, np.asfortranarray(b))
-        except PyPardisoError as err:
-            raise LinearSolverError(f"pardiso phase {phase}: {err}") from err
-        return x
+            p._mkl_pardiso(
+                p.pt.ctypes.data_as(ctypes.POINTER(p._pt_type[0])),
+                ctypes.byref(ctypes.c_int32(1)), ctypes.byref(ctypes.c_int32(1)),
+                ctypes.byref(ctypes.c_int32(p.mtype)), ctypes.byref(ctypes.c_int32(phase)),
+                ctypes.byref(ctypes.c_int32(A.shape[0])), A.data.ctypes.data_as(f64),
+                self._ia.ctypes.data_as(i32), self._ja.ctypes.data_as(i32),
+                p.perm.ctypes.data_as(i32),
+                ctypes.byref(ctypes.c_int32(1 if b.ndim == 1 else b.shape[1])),
+                p.iparm.ctypes.data_as(i32), ctypes.byref(ctypes.c_int32(p.msglvl)),
+                b.ctypes.data_as(f64), x.ctypes.data_as(f64), ctypes.byref(error))
+        finally:
+            mkl.MKL_Set_Num_Threads_Local(ctypes.c_int(before))
+        if error.value != 0:
+            raise LinearSolverError(f"pardiso phase {phase}: error {error.value}")
+        return np.ascontiguousarray(x)
 
     def release(self) -> None:
         if self.kind == "pardiso" and self._analysed:
-            try:
-                self._pardiso.set_phase(-1)
-                self._pardiso._call_pardiso(self._A, np.zeros((self._A.shape[0], 1)))
-            except Exception:
-                pass
+            with contextlib.suppress(LinearSolverError):
+                self._call(-1, np.zeros(self._A.shape[0]))
             self._analysed = False
 
 

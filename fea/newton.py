@@ -6,16 +6,26 @@ rotations, and the volume-control target all ramp with t). The first increment i
 down to ``1/steps / 2^MAX_CUTS`` (then the solve stops); after an easy step
 (<= ``EASY_ITERATIONS`` iterations) the increment grows by ``GROWTH`` but never beyond
 ``1/steps`` (so ``steps`` is also the minimum number of reported steps). The predictor
-extrapolates the last two converged states.
+extrapolates the last four converged states (``extrapolate``; a failed predicted step is
+retried from the last converged state).
 
 Convergence is relative, never absolute (all must hold):
 
-* force residual on the free displacement dofs: ``||R_u|| <= tol * scale``, with ``scale`` the
-  largest of ``||f_ext||`` (the step's pressure load), ``||R_c||`` (the reactions at
-  constrained dofs, for displacement-driven steps) and a round-off floor
-  ``FORCE_FLOOR * mu * L^(dim-1)`` (mean small-strain shear modulus, L = volume^(1/dim); 2D:
-  per unit thickness) that only matters for (nearly) stress-free states such as a rigid
-  rotation, where the other two vanish;
+* force: EITHER the force residual on the free displacement dofs ``||R_u|| <= tol * scale``,
+  with ``scale`` the largest of ``||f_ext||`` (the step's pressure load), ``||R_c||`` (the
+  reactions at constrained dofs, for displacement-driven steps) and a round-off floor
+  ``FORCE_FLOOR * mu_min * L^(dim-1)`` (the SOFTEST material's small-strain shear modulus,
+  L = volume^(1/dim); 2D: per unit thickness) that only matters for (nearly) stress-free
+  states such as a rigid rotation, where the other two vanish; OR the energy criterion
+  ``|du_k . (R_u(x_k) - R_u(x_k-1))| <= tol^2 * E_ref``: the work of the k-th correction (its
+  squared energy norm, ~ du K du) against the step's energy scale ``E_ref``, the largest of
+  the corrections' works and ``|du_step . f_int|`` (the step's increment against the
+  internal forces: the load's work scale, whatever the predictor). The force test alone
+  cannot pass when a stiff part (steel, E/mu ~ 1e7) sits in silicone: the stiff part's stress
+  round-off is ~ eps E |F| per point whatever its actual stress (F = I + Grad u is rounded
+  to eps), i.e. a force noise of ~1e-8 of a few-kPa cavity load (the FAU with its coil
+  stalled at 1.05e-8 for 25 iterations); that noise sits in stiff dofs, where it is weighted
+  by 1/E in the energy norm, so the energy criterion sees the converged state;
 * mixed u/p: ``||r_p|| <= tol * ||m||`` (volumetric-strain residual, m_i = integral psi_i);
 * volume control: ``|V_target - V| <= tol * V_target``;
 * the prescribed displacements are reached.
@@ -40,7 +50,7 @@ import numpy as np
 
 from fea.constraints import reactions
 from fea.linear_solver import DirectSolver, LinearSolverError, choose_solver, is_symmetric
-from fea.problem import Problem, Solution, StepResult
+from fea.problem import Problem, Rotation, Solution, StepResult
 from fea.system import Evaluation, System
 
 MAX_CUTS = 8
@@ -103,7 +113,6 @@ class NewtonSolver:
         self.ff = None
         self.fc = s.pattern.block(s.free_map, s.con_map)
         self.con = s.dirichlet.dofs
-        self.free_u = s.free_dofs < s.n_u  # displacement dofs among the free dofs
         w = s.cell.weight.sum(axis=1)
         volume = float(w.sum())
         # the softest material's modulus: a volume mean is dominated by a steel coil (2 % of
@@ -128,10 +137,22 @@ class NewtonSolver:
                 surface = s.pattern.block(s.free_map, s.free_map).matrix(ev.surface_data)
                 symmetric = is_symmetric(surface)
             s.keep_surface_data = False
-            self.ff = s.pattern.block(s.free_map, s.free_map, upper=symmetric and
-                                      self.kind == "pardiso")
+            upper = symmetric and self.kind == "pardiso"
+            self.ff = s.pattern.block(s.free_map, s.free_map, upper=upper)
+            if upper and not self._prescribed_motion():
+                # assemble straight into the solver's upper triangle from now on (the full
+                # tangent is only needed for K_fc dc, i.e. nonzero prescribed displacements)
+                s.reduce_output(self.ff.target(), self.ff.select.size)
+                self.ff.direct = True
+                ev.data = self.ff.target_data(ev.data)
             self.solver = DirectSolver(self.kind, symmetric)
         return self.solver
+
+    def _prescribed_motion(self) -> bool:
+        """Any nonzero prescribed displacement or a rotation (needs the full tangent)."""
+        d = self.system.dirichlet
+        return any(isinstance(c, Rotation) for c in self.problem.constraints) or bool(
+            np.any(d.values(1.0)))
 
     def _linear_solve(self, ev: Evaluation, rhs: np.ndarray) -> np.ndarray:
         t0 = time.perf_counter()
@@ -172,11 +193,13 @@ class NewtonSolver:
         return ev
 
     # -- one load step ---------------------------------------------------------------------
-    def step(self, x_start: np.ndarray, t: float) -> StepOutcome:
-        """Newton iterations at load factor t from the predictor x_start."""
+    def step(self, x_start: np.ndarray, t: float, base: np.ndarray | None = None) -> StepOutcome:
+        """Newton iterations at load factor t from the predictor x_start (``base``: the last
+        converged state, for the energy scale of the step; default x_start)."""
         p = self.problem
         s = self.system
         x = x_start.copy()
+        u_base = (x_start if base is None else base)[: s.n_u]
         target_c = s.dirichlet.values(t)
         ev = self._evaluate(x, t, True)
         if not ev.min_det_f > 0:
@@ -199,18 +222,14 @@ class NewtonSolver:
             dx[self.con] = dc
             # skip the tangent of a trial that the quadratic rate predicts to be converged
             likely_done = 10.0 * merit < p.tolerance
-            r_free = ev.residual[s.free_dofs]
-            slope = float(dxf @ r_free)
-            energy = abs(float(dxf[self.free_u] @ r_free[self.free_u]))
-            # energy criterion: the error of the iterate, in the stiffness-weighted norm, fell
-            # by tol^2 against the step's largest (the first one of a pressure step; 0 at the
-            # first iterate of a displacement-driven step, whose residual is 0 there)
-            energy_done = 0.0 < energy <= p.tolerance**2 * energy_ref
-            energy_ref = max(energy_ref, energy)
+            slope = float(dxf @ ev.residual[s.free_dofs])
             trial, trial_ev, reason = self._line_search(x, dx, t, merit, not likely_done, slope)
             if trial is None:
                 return StepOutcome(False, x, ev, it, norms, reason)
+            energy = self._correction_energy(trial - x, trial_ev, ev)
             x, ev = trial, trial_ev
+            energy_ref = max(energy_ref, energy, self._step_work(x[: s.n_u] - u_base, ev))
+            energy_done = 0.0 < energy <= p.tolerance**2 * energy_ref
             merit, parts = self._norms(ev, x, t)
             norms.append(float(np.sqrt(merit)))
             done = (parts[0] <= p.tolerance or energy_done) and all(
@@ -228,6 +247,18 @@ class NewtonSolver:
             f"no convergence in {p.max_newton_iterations} Newton iterations "
             f"(relative residuals {', '.join(f'{v:.2e}' for v in parts)})",
         )
+
+    def _correction_energy(self, dx: np.ndarray, new: Evaluation, old: Evaluation) -> float:
+        """|du . (R_u(new) - R_u(old))| on all u dofs: the secant work of one correction
+        (~ du . K du, the squared energy norm of the error it removed)."""
+        n_u = self.system.n_u
+        return abs(float(dx[:n_u] @ (new.residual[:n_u] - old.residual[:n_u])))
+
+    def _step_work(self, du: np.ndarray, ev: Evaluation) -> float:
+        """|du . f_int| with f_int = R_u + f_ext (on free dofs the load, on constrained ones
+        the reactions): the work scale of the whole load step du, for the energy criterion."""
+        n_u = self.system.n_u
+        return abs(float(du @ (ev.residual[:n_u] + ev.external)))
 
     def _line_search(
         self, x: np.ndarray, dx: np.ndarray, t: float, merit: float, tangent: bool,
@@ -277,8 +308,8 @@ class NewtonSolver:
         s = self.system
         t_wall = time.perf_counter()
         x = np.zeros(s.n)
-        x_prev = None
-        t, t_prev = 0.0, 0.0
+        t = 0.0
+        history = [(0.0, x)]  # the last four converged (load factor, state), for the predictor
         dt_max = 1.0 / p.steps
         dt = dt_max
         dt_min = dt_max / 2**MAX_CUTS
@@ -291,17 +322,15 @@ class NewtonSolver:
                 t_new = min(1.0, t + dt)
                 if 1.0 - t_new < 1e-9:
                     t_new = 1.0
-                x_pred = x.copy()
-                if x_prev is not None and t > t_prev:
-                    x_pred += (t_new - t) / (t - t_prev) * (x - x_prev)
-                out = self.step(x_pred, t_new)
-                if not out.converged and x_prev is not None:
+                x_pred = extrapolate(history, t_new)
+                out = self.step(x_pred, t_new, x)
+                if not out.converged and len(history) > 1:
                     # the extrapolated predictor can be worse than the last state: retry it
                     total_iterations += out.iterations
                     out = self.step(x, t_new)
                 total_iterations += out.iterations
                 if out.converged:
-                    x_prev, t_prev = x, t
+                    history = [*history[-3:], (t_new, out.x)]
                     x, t = out.x, t_new
                     result = self._step_result(out, t)
                     steps.append(result)
@@ -396,6 +425,22 @@ class _Progress:
     def close(self) -> None:
         if self._bar is not None:
             self._bar.stop()
+
+
+def extrapolate(history: list[tuple[float, np.ndarray]], t: float) -> np.ndarray:
+    """Predictor at load factor t: the Lagrange polynomial through the converged states given
+    (up to four: cubic; from two: the linear extrapolation used before). On the 5-step
+    cylinder (1638 DOFs) linear took 15 Newton iterations, quadratic 13, cubic 12: the first
+    residual of a step fell from ~5e-4 to ~5e-5."""
+    ts = [h[0] for h in history]
+    out = np.zeros_like(history[-1][1])
+    for i, (ti, xi) in enumerate(history):
+        w = 1.0
+        for j, tj in enumerate(ts):
+            if j != i:
+                w *= (t - tj) / (ti - tj)
+        out += w * xi
+    return out
 
 
 def solve_problem(

@@ -92,6 +92,7 @@ class Evaluation:
     external_norm: float  # ||f_ext|| (pressure loads) on the u dofs
     volumes: dict[str, float]
     surface_data: np.ndarray | None = None  # the surface terms alone (if keep_surface_data)
+    external: np.ndarray | None = None  # f_ext on the u dofs (pressure loads)
 
 
 def _elements(mesh: skfem.Mesh) -> tuple[skfem.Element, skfem.Element]:
@@ -264,6 +265,8 @@ class System:
             self.n_vc = 1
         self.n = self.n_u + self.n_p + self.n_vc
         self.pattern = self._build_pattern()
+        self.data_size = self.pattern.nnz  # length of Evaluation.data (see ``reduce_output``)
+        self.reduced = False  # cells scatter only their local upper triangles
         self.keep_surface_data = False  # the Newton solver's symmetry test asks for it once
         self.chunks = self._chunks()
         n_cell_blocks = 4 if self.mixed else 1
@@ -306,6 +309,47 @@ class System:
             last = np.full((fn.shape[0], 1), node_size.size - 1)
             blocks += [(fn, d, last, 1), (last, 1, fn, d), (last[:1], 1, last[:1], 1)]
         return SparsePattern(blocks, node_start, node_size)
+
+    def reduce_output(self, target: np.ndarray, size: int) -> None:
+        """Assemble tangents straight into the symmetric solver's upper triangle.
+
+        ``target[k]`` is the position in the new data of full-pattern entry k, or ``size``
+        for entries it drops (lower triangle, constrained dofs: a dump slot, cut off by the
+        caller). The element matrices of the cells are symmetric, so only their local upper
+        triangles are scattered, each value to the upper position of its global pair (K_pu
+        = K_up^T is dropped: p dofs come after u dofs): half the values per iteration, no
+        full-size data, no gather. The surface terms (not symmetric per element) are
+        scattered whole through ``target``.
+        """
+        d = self.dim
+        n_a = self.cell.dofs.shape[1] * d
+        iu, ju = np.triu_indices(n_a)
+        self._triu_u = iu * n_a + ju
+        blocks = [0]
+        if self.mixed:
+            n_m = self.p_dofs.shape[1]
+            ip, jp = np.triu_indices(n_m)
+            self._triu_p = ip * n_m + jp
+            blocks = [0, 1, 3]
+        for ch in self.chunks:
+            ne = ch.e1 - ch.e0
+            gd = self._local_u(ch.pd)  # (e, local u dof) -> global dof
+            parts = []
+            for b in blocks:
+                pos = self.pattern.positions([b], ch.e0, ch.e1)
+                if b == 1:  # K_up: all in the upper triangle
+                    parts.append(target[pos])
+                    continue
+                g = gd if b == 0 else self.p_dofs[ch.e0 : ch.e1]
+                n = g.shape[1]
+                pos = pos.reshape(ne, n, n)
+                i, j = np.triu_indices(n)
+                upper = np.where(g[:, i] <= g[:, j], pos[:, i, j], pos[:, j, i])
+                parts.append(target[upper].ravel())
+            ch.positions = np.concatenate(parts)
+        self.surface_positions = target[self.surface_positions]
+        self.data_size = size + 1
+        self.reduced = True
 
     # -- evaluation ------------------------------------------------------------------------
     def pressures(self, load_factor: float, x: np.ndarray) -> dict[str, float]:
@@ -358,13 +402,18 @@ class System:
         r_u = integrate(cell, virtual_contract(cell, P))
         data = None
         if tangent:
-            values.append(element_stiffness(cell, A.add(*vol_terms)))
+            K_uu = element_stiffness(cell, A.add(*vol_terms))
+            ne = K_uu.shape[0]
+            values.append(K_uu.reshape(ne, -1)[:, self._triu_u] if self.reduced else K_uu)
             if self.mixed:
                 K_up = np.einsum("eqac,eqm->eacm", virtual_contract(cell, dPdp), wpsi)
-                K_up = K_up.reshape(K_up.shape[0], -1, K_up.shape[-1])
+                K_up = K_up.reshape(ne, -1, K_up.shape[-1])
                 K_pp = -np.einsum("eqm,eqn,e->emn", wpsi, psi, mp.inv_bulk[:, 0])
-                values += [K_up, K_up.transpose(0, 2, 1), K_pp]
-            data = self.pattern.partial_data(ch.positions, values)
+                if self.reduced:
+                    values += [K_up, K_pp.reshape(ne, -1)[:, self._triu_p]]
+                else:
+                    values += [K_up, K_up.transpose(0, 2, 1), K_pp]
+            data = self.pattern.partial_data(ch.positions, values, self.data_size)
         return _CellTerms(min_det_f, ch.e0 + worst, r_u, r_p, data)
 
     def evaluate(self, x: np.ndarray, load_factor: float, tangent: bool) -> Evaluation:
@@ -407,9 +456,12 @@ class System:
                 values += border_values(vc_terms.load, vc_terms.volume_gradient)
         data = surface_data = None
         if tangent:
-            data = sum(t.data for t in parts)
+            data = parts[0].data
+            for t in parts[1:]:
+                data += t.data
             if values:
-                surface_data = self.pattern.partial_data(self.surface_positions, values)
+                surface_data = self.pattern.partial_data(self.surface_positions, values,
+                                                         self.data_size)
                 data += surface_data
         return Evaluation(residual, data, bad.min_det_f, bad.worst, float(np.linalg.norm(f_ext)),
-                          volumes, surface_data if self.keep_surface_data else None)
+                          volumes, surface_data if self.keep_surface_data else None, f_ext)

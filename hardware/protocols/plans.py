@@ -18,13 +18,20 @@ Every plan starts and ends at 0 kPa so the recording contains the unloaded refer
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 
 PROTOCOLS = ("single-sweep", "double-sweep", "hold-sweep", "step", "blocked-force")
 
 #: Minimum dwell: the device's slew limit (100 kPa/s) and valve lag need some time to settle.
 MIN_DWELL_S = 0.05
 MAX_POINTS = 10_000
+#: Groups used when ``--groups`` is not given (blocked-force uses ``group_sets`` instead).
+DEFAULT_GROUPS: dict[str, tuple[int, ...]] = {
+    "single-sweep": (1,),
+    "double-sweep": (1, 2),
+    "hold-sweep": (1, 2),
+    "step": (1,),
+}
 
 
 @dataclass(frozen=True)
@@ -54,6 +61,12 @@ class PlanParameters:
 
     def to_dict(self) -> dict:
         return asdict(self)
+
+    def resolved(self, protocol: str) -> PlanParameters:
+        """These parameters with the protocol's default groups filled in (what a run stores)."""
+        if self.groups or protocol not in DEFAULT_GROUPS:
+            return self
+        return replace(self, groups=DEFAULT_GROUPS[protocol])
 
     @classmethod
     def from_dict(cls, data: dict) -> PlanParameters:
@@ -117,17 +130,18 @@ def build_plan(protocol: str, p: PlanParameters) -> list[PlanPoint]:
     _check_positive("step_kpa", p.step_kpa, p.max_kpa)
     if not (math.isfinite(p.dwell_s) and MIN_DWELL_S <= p.dwell_s <= 3600):
         raise ValueError(f"--dwell-s = {p.dwell_s} is not allowed: {MIN_DWELL_S} to 3600 s")
+    p = p.resolved(protocol)
     b = _Builder(p.dwell_s)
     zero = [0.0, 0.0, 0.0]
     b.add(zero, "reference 0 kPa")
     if protocol in ("single-sweep", "double-sweep"):
         need = 1 if protocol == "single-sweep" else 2
-        groups = _check_groups(p.groups or ((1,) if need == 1 else (1, 2)), need, protocol)
+        groups = _check_groups(p.groups, need, protocol)
         for level in sweep_levels(p.max_kpa, p.step_kpa)[1:]:
             t = [level if ch + 1 in groups else 0.0 for ch in range(3)]
             b.add(t, f"groups {'+'.join(map(str, groups))} at {level:g} kPa")
     elif protocol == "hold-sweep":
-        hold, sweep = _check_groups(p.groups or (1, 2), 2, protocol)
+        hold, sweep = _check_groups(p.groups, 2, protocol)
         if not p.hold_kpa:
             raise ValueError("--hold-kpa = [] is not allowed: give at least one level")
         for h in p.hold_kpa:
@@ -140,7 +154,7 @@ def build_plan(protocol: str, p: PlanParameters) -> list[PlanPoint]:
                 t[hold - 1], t[sweep - 1] = h, level
                 b.add(t, f"group {hold} held {h:g} kPa, group {sweep} at {level:g} kPa")
     elif protocol == "step":
-        groups = _check_groups(p.groups or (1,), None, protocol)
+        groups = _check_groups(p.groups, None, protocol)
         if not groups:
             raise ValueError("--groups = [] is not allowed: step needs at least one group")
         level = p.max_kpa if p.step_to_kpa is None else p.step_to_kpa

@@ -1,7 +1,8 @@
 """``run_protocol``: plan -> rig -> engine -> run database, with resume and exit status.
 
-Order of work: validate the inputs and build the plan (no I/O), open the database and
-create (or claim, for ``resume``) the run, connect the rig, record, and on every way out
+Order of work: open the database and validate the inputs and build the plan (no device
+I/O), connect the rig (the handshake refuses a host limit above the device's), create (or
+claim, for ``resume``) the run, record, and on every way out
 vent, flush the recorder and close the run with ``success`` / ``abort`` (Ctrl-C, SIGTERM) /
 ``fail`` (lost link, refused command, any error).
 """
@@ -54,7 +55,7 @@ def run_protocol(
     rig_options: dict | None = None,
 ) -> dict:
     """Execute (or resume) a protocol run; return a summary dict (see ``pasoro rig run``)."""
-    db = RunDatabase(db_path, synchronous=synchronous)
+    db = RunDatabase(db_path, synchronous=synchronous)  # a bad --db fails here, no I/O yet
     try:
         if resume is not None:
             meta = db.run(resume)
@@ -63,6 +64,7 @@ def run_protocol(
                     f"PROTOCOL = {protocol!r} is not allowed with --resume {resume}: that run "
                     f"is {meta['protocol']!r}"
                 )
+            db.check_resumable(resume)
             protocol = meta["protocol"]
             params = PlanParameters.from_dict(meta["parameters"])
             calibration = RigCalibration.from_dict(meta["calibration"])
@@ -70,7 +72,7 @@ def run_protocol(
         else:
             if protocol is None:
                 raise ValueError("PROTOCOL = None is not allowed: give one or --resume RUN_ID")
-            params = params or PlanParameters()
+            params = (params or PlanParameters()).resolved(protocol)
             calibration = calibration or RigCalibration()
             completed = set()
         plan = build_plan(protocol, params)  # bad input fails here, before any I/O
@@ -79,6 +81,29 @@ def run_protocol(
                 f"--max-kpa = {max_kpa:g} is not allowed below the plan's maximum "
                 f"{params.max_kpa:g} kPa"
             )
+        rig = Rig(port, port_file=port_file,
+                  max_kpa=max_kpa if max_kpa is not None else params.max_kpa,
+                  **(rig_options or {}))
+    except BaseException:
+        db.close()
+        raise
+    # Connect before the run is created: the handshake compares the host limit with the
+    # device's INFO limit, and a refused configuration (ValueError, exit 2) records no run.
+    # A link failure is a run failure: the run is recorded as ``fail`` (below).
+    link_error: Exception | None = None
+    try:
+        info = rig.connect()
+    except ValueError:
+        rig.close()
+        db.close()
+        raise
+    except Exception as exc:
+        link_error = exc
+    except BaseException:
+        rig.close()
+        db.close()
+        raise
+    try:
         if resume is None:
             run_id = db.create_run(protocol, params.to_dict(), calibration=calibration.to_dict(),
                                    note=note)
@@ -87,17 +112,20 @@ def run_protocol(
             db.claim_run(run_id)
         writer = SampleWriter(db_path, run_id, synchronous=synchronous)
     except BaseException:
+        rig.close()
         db.close()
         raise
     acq = Acquisition(writer, calibration)
+    # samples and events count from here: the run's recording starts with its row
+    rig.on_sample, rig.on_event = acq.on_sample, acq.on_event
     status, detail = "fail", ""
-    rig = Rig(port, port_file=port_file, max_kpa=max_kpa if max_kpa is not None else params.max_kpa,
-              on_sample=acq.on_sample, on_event=acq.on_event, **(rig_options or {}))
+    summaries: list[dict] = []
     t0 = time.time()
     try:
         if resume is not None:
             acq.note("resume", {"completed_points": sorted(completed), "pid": os.getpid()}, t0)
-        info = rig.connect()
+        if link_error is not None:
+            raise link_error
         db.update_run_metadata(
             run_id,
             firmware_version=info.firmware_version,
@@ -113,7 +141,6 @@ def run_protocol(
             status = "success"
     except KeyboardInterrupt as exc:
         status, detail = "abort", f"interrupted ({type(exc).__name__})"
-        summaries = []
     except BaseException as exc:
         status, detail = "fail", f"{type(exc).__name__}: {exc}"
         raise

@@ -114,7 +114,11 @@ def connect(path: str | os.PathLike, synchronous: str = "FULL") -> sqlite3.Conne
             f"synchronous = {synchronous!r} is not allowed: one of {SYNCHRONOUS_MODES}"
         )
     conn = sqlite3.connect(os.fspath(path), timeout=30.0, isolation_level=None)
-    mode = conn.execute("PRAGMA journal_mode=WAL").fetchone()[0]
+    try:
+        mode = conn.execute("PRAGMA journal_mode=WAL").fetchone()[0]
+    except sqlite3.DatabaseError:  # not an SQLite file: the first read of its header fails
+        conn.close()
+        raise
     if str(mode).lower() != "wal":
         conn.close()
         raise RuntimeError(f"{path}: SQLite refused WAL mode (got {mode!r}); use a local disk")
@@ -178,8 +182,20 @@ class RunDatabase:
     ) -> None:
         self.path = Path(path)
         self.synchronous = synchronous
-        self.conn = connect(self.path, synchronous)
-        self._init_schema()
+        try:
+            self.conn = connect(self.path, synchronous)
+        except sqlite3.DatabaseError as exc:  # also OperationalError: no such directory
+            raise ValueError(
+                f"--db = {path} is not allowed: cannot open it as an SQLite run database "
+                f"({exc}); give a run database or a new file in a writable directory"
+            ) from exc
+        try:
+            self._init_schema()
+        except sqlite3.DatabaseError as exc:
+            self.conn.close()
+            raise ValueError(
+                f"--db = {path} is not allowed: not a pasoro run database ({exc})"
+            ) from exc
         if mark_stale:
             self.mark_stale_runs(stale_after_s)
 
@@ -257,13 +273,17 @@ class RunDatabase:
             stored = json.dumps(value) if key in ("rig_config", "calibration") else value
             self.conn.execute(f"UPDATE runs SET {key}=? WHERE id=?", (stored, run_id))
 
-    def claim_run(self, run_id: int) -> None:
-        """Take over an interrupted/failed run (for ``--resume``): mark it running again."""
+    def check_resumable(self, run_id: int) -> None:
+        """``ValueError`` unless ``run_id`` exists and is neither running nor succeeded."""
         run = self.run(run_id)
         if run["exit_status"] == "running":
             raise ValueError(f"--resume = {run_id} is not allowed: that run is still running")
         if run["exit_status"] == "success":
             raise ValueError(f"--resume = {run_id} is not allowed: that run already succeeded")
+
+    def claim_run(self, run_id: int) -> None:
+        """Take over an interrupted/failed run (for ``--resume``): mark it running again."""
+        self.check_resumable(run_id)
         self.conn.execute(
             "UPDATE runs SET exit_status='running', stop_time=NULL, writer_pid=?, writer_host=?,"
             " heartbeat_time=? WHERE id=?",

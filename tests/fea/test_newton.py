@@ -4,13 +4,14 @@ import itertools
 
 import numpy as np
 import pytest
+import skfem
 
 from fea.constraints import rotation_matrix
 from fea.linear_solver import pardiso_available
 from fea.materials import YeohMaterial
 from fea.newton import NewtonSolver
-from fea.problem import Fixed, Pressure, Problem, Rotation, VolumeControl, solve
-from tests.fea._core_meshes import box_region, ring_region
+from fea.problem import Fixed, Pressure, Problem, Region, Rotation, VolumeControl, solve
+from tests.fea._core_meshes import box_region, ring_region, tag_facets
 
 SOFT = YeohMaterial(0.011, 0.0002)
 COMPRESSIBLE = YeohMaterial(0.011, 0.0002, bulk_modulus_mpa=0.1)
@@ -212,4 +213,63 @@ def test_stiff_coil_in_silicone(where):
     sol = solve(problem, progress=False)
     assert sol.converged, sol.message
     assert sol.linear_solver == "pardiso (unsymmetric)"
-    assert sol.steps[-1].residual_norms[-1] < 1e-8
+    # the steel's stress round-off (~ eps E per point, whatever its stress) leaves a force
+    # residual of ~1e-8 of this small load; the energy criterion accepts it
+    assert sol.steps[-1].residual_norms[-1] < 1e-6
+
+
+@pytest.mark.parametrize("youngs_mpa", [2.0e5, 2.0e6])
+def test_stiff_inclusion_converges_at_round_off_and_matches_rigid_reference(youngs_mpa):
+    """Plane-strain bilayer: silicone (mu = 0.022 MPa) on x < 1/2 bonded to a stiff block
+    (E / mu ~ 1e7 and 1e8) on x > 1/2, the stiff end pulled by d = 1 um. The stiff block's
+    stress round-off (eps E, independent of its tiny stress) keeps the force residual above
+    1e-8 of the reactions (the reported FAU-with-coil failure, here: no convergence at load
+    factor 0); the energy criterion converges. Independent reference: the silicone half
+    alone with the interface moved rigidly (u = (d, 0), a Dirichlet condition); the
+    difference is the stiff block's compliance, ~ mu / E."""
+    from fea.materials import LinearElasticMaterial
+
+    d, n = 1e-3, 4
+    region = box_region(n, 2, "plane_strain")
+    mesh = region.mesh
+    region.subdomains = {"stiff": np.flatnonzero(mesh.p[0, mesh.t].mean(axis=0) > 0.5)}
+    supports = [Fixed("x0", (0,)), Fixed("y0", (1,))]
+    sol = solve(Problem(region, {"*": SOFT, "stiff": LinearElasticMaterial(youngs_mpa, 0.3)},
+                        [*supports, Fixed("x1", (0,), d)], steps=2), progress=False)
+    assert sol.converged, sol.message
+    if youngs_mpa >= 2.0e6:  # the force criterion alone could not have been met
+        assert max(s.residual_norms[-1] for s in sol.steps) > 10 * sol.problem.tolerance
+    half = skfem.MeshTri2.from_mesh(skfem.MeshTri.init_tensor(
+        np.linspace(0.0, 0.5, n // 2 + 1), np.linspace(0.0, 1.0, n + 1)))
+    faces = {"x0": tag_facets(half, lambda x: np.abs(x[0]) < 1e-9),
+             "y0": tag_facets(half, lambda x: np.abs(x[1]) < 1e-9),
+             "x1": tag_facets(half, lambda x: np.abs(x[0] - 0.5) < 1e-9)}
+    ref = solve(Problem(Region(half, faces, {}, "plane_strain"), {"*": SOFT},
+                        [*supports, Fixed("x1", (0,), d), Fixed("x1", (1,), 0.0)], steps=2),
+                progress=False)
+    assert ref.converged, ref.message
+    # the stiff block's compliance: measured 2.3e-6 (reactions) and 5e-6 (displacements,
+    # relative to d) at E = 2e5, ten times less at 2e6
+    tol = 100.0 * 0.022 / youngs_mpa
+    r, r_ref = sol.steps[-1].reactions["x0"], ref.steps[-1].reactions["x0"]
+    assert abs(r[0]) > 1e-4
+    assert np.abs(r[:2] - r_ref[:2]).max() < tol * abs(r_ref[0])
+    # displacements of the silicone nodes, matched by position and component (interleaved)
+    key = lambda xy: [(*np.round(v, 9), i % 2) for i, v in enumerate(xy.T)]  # noqa: E731
+    index = {k: i for i, k in enumerate(key(sol.basis_u.doflocs))}
+    mine = [index[k] for k in key(ref.basis_u.doflocs)]
+    assert np.abs(sol.steps[-1].u[mine] - ref.steps[-1].u).max() < tol * d
+
+
+def test_predictor_reproduces_polynomials_of_its_order():
+    """The load-step predictor is the Lagrange polynomial through the converged states: exact
+    for a cubic path through four (non-uniform) states, linear through two."""
+    from fea.newton import extrapolate
+
+    rng = np.random.default_rng(1)
+    coef = rng.standard_normal((4, 5))
+    path = lambda t: sum(c * t**k for k, c in enumerate(coef))  # noqa: E731
+    ts = [0.0, 0.2, 0.35, 0.6]
+    assert np.allclose(extrapolate([(t, path(t)) for t in ts], 0.8), path(0.8), atol=1e-12)
+    line = lambda t: coef[0] + coef[1] * t  # noqa: E731
+    assert np.allclose(extrapolate([(0.1, line(0.1)), (0.3, line(0.3))], 0.7), line(0.7))

@@ -48,7 +48,17 @@ def test_runs_and_export_json(tmp_path, capsys):
 def test_bad_inputs_exit_2_with_one_line(tmp_path, capsys):
     db = tmp_path / "r.db"
     _db_with_one_run(db)
+    not_db = tmp_path / "notes.db"
+    not_db.write_text("operator notes, not an SQLite database\n" * 20)
+    no_port = str(tmp_path / "no-port.txt")  # connecting first would fail with exit 1
     cases = [
+        (["rig", "runs", "--db", str(not_db)], f"--db = {not_db} is not allowed"),
+        (["rig", "export", "--db", str(not_db), "--run", "1", "--csv", "x.csv"],
+         f"--db = {not_db} is not allowed"),
+        (["rig", "run", "step", "--port-file", no_port, "--db", "/nonexistent/dir/x.db"],
+         "--db = /nonexistent/dir/x.db is not allowed"),
+        (["rig", "run", "step", "--port-file", no_port, "--db", str(not_db)],
+         f"--db = {not_db} is not allowed"),
         (["rig", "runs", "--db", str(tmp_path / "none.db")], "--db = "),
         (["rig", "export", "--db", str(db), "--run", "9", "--csv", "x.csv"], "--run = 9"),
         (["rig", "run", "step", "--db", str(db)], "--port = None"),
@@ -65,6 +75,7 @@ def test_bad_inputs_exit_2_with_one_line(tmp_path, capsys):
         err = capsys.readouterr().err
         assert match in err, (argv, err)
         assert "Traceback" not in err and err.count("\n") == 1
+    assert not_db.read_text().startswith("operator notes")  # left as it was
 
 
 def test_unreachable_port_fails_with_exit_1_and_records_a_failed_run(tmp_path, capsys):

@@ -105,6 +105,19 @@ def test_handshake_heartbeat_gaps_and_vent_on_exit(device):
     assert any(e.kind == "vent" for e in events)
 
 
+def test_exception_inside_the_with_block_vents_and_propagates(device):
+    """An error in the caller's code: ``Rig.__exit__`` vents all channels, the error goes on."""
+    events = []
+    with pytest.raises(RuntimeError, match="operator code failed"), \
+            Rig(device.path, max_kpa=40, on_event=events.append) as rig:
+        rig.set_pressure((10.0, 0.0, 5.0))
+        raise RuntimeError("operator code failed")
+    commands = [t for t in device.received if t != wire.HEARTBEAT]
+    assert commands[-2:] == [wire.SET_PRESSURE, wire.VENT]  # the last command is VENT
+    assert [e.detail for e in events if e.kind == "vent"] == [{"channel_mask": 0x07}]
+    assert rig.last_targets_kpa == (0.0, 0.0, 0.0)
+
+
 def test_protocol_version_mismatch_is_a_clear_error():
     dev = ScriptedDevice(version=2, info_version=2)
     try:

@@ -33,6 +33,9 @@ CASES = {
                                     group_sets=((1,), (1, 2, 3))),
 }
 
+STORED_GROUPS = {"single-sweep": [2], "double-sweep": [1, 2], "hold-sweep": [1, 2],
+                 "step": [1, 3], "blocked-force": []}
+
 
 @pytest.fixture(scope="module")
 def served(tmp_path_factory):
@@ -56,7 +59,9 @@ def test_protocol_runs_into_the_database(served, protocol):
         assert meta["protocol"] == protocol and meta["note"] == f"test {protocol}"
         assert meta["firmware_version"].startswith("pasoro-fw")
         assert meta["protocol_version"] == 1
-        assert PlanParameters.from_dict(meta["parameters"]) == params
+        assert PlanParameters.from_dict(meta["parameters"]) == params.resolved(protocol)
+        # the groups the run really used, also where --groups was left at its default
+        assert meta["parameters"]["groups"] == STORED_GROUPS[protocol]
         assert meta["calibration"]["version"] == 1
         assert meta["rig_config"]["host_max_kpa"] == params.max_kpa
     response = ModelResponse()
@@ -77,6 +82,25 @@ def test_protocol_runs_into_the_database(served, protocol):
                 # plus the valve lag; settled within the 0.5 s dwell
                 assert 0.15 <= m["rise_time_s"] <= 0.35 and m["settling_time_s"] < 0.5
             assert "p2_kpa" not in step and step["alpha_deg"]["rise_time_s"] > 0
+
+
+def test_host_limit_above_the_device_limit_is_refused_and_records_no_run(served, capsys):
+    """The simulator's firmware limit is 60 kPa (INFO); --max-kpa 100 must be refused as bad
+    input (exit 2, one line) at the handshake, before a run is created."""
+    from validation.cli import run
+
+    _sim, tmp = served
+    db = tmp / "refused.db"
+    assert run(["rig", "run", "single-sweep", "--port-file", str(tmp / "port.txt"), "--db",
+                str(db), "--max-kpa", "100", "--step-kpa", "50", "--dwell-s", "0.1",
+                "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    assert "--max-kpa = 100 is not allowed: above the device's limit 60 kPa" in err
+    assert "Traceback" not in err and err.count("\n") == 1
+    with RunDatabase(db) as d:
+        assert d.list_runs() == []
+        assert d.conn.execute("SELECT COUNT(*) FROM samples").fetchone()[0] == 0
+        assert d.conn.execute("SELECT COUNT(*) FROM events").fetchone()[0] == 0
 
 
 def _host(args, tmp):
@@ -140,7 +164,11 @@ def _signal_then_resume(server, tmp, sig):
     done = [json.loads(d)["point"] for *_, d in events(db, run_id, "point_done")]
     assert sorted(done) == list(range(6))  # every point once: none repeated, none missing
     assert len(events(db, run_id, "resume")) == 1
-    assert gap_seqs(db, run_id) == set() or result["gaps"] >= 1  # a resumed run may gap
+    # No fault was injected and a pty holds (does not drop) what the host has not read, so
+    # neither part of the run lost a frame; the resumed host's sequence tracking starts
+    # afresh with its own connection, so the switch between the processes is no gap either.
+    assert result["gaps"] == 0 and result["frames_lost"] == 0
+    assert gap_seqs(db, run_id) == set()
 
 
 def test_run_over_tcp_and_calibrate_then_use_the_calibration(tmp_path, capsys):

@@ -49,6 +49,19 @@ def test_step_and_blocked_force():
     assert fixture.dwell_s == 9.0 and "fix the plate" in fixture.label
 
 
+def test_resolved_parameters_name_the_default_groups():
+    """What a run stores: the groups the plan used, not the empty 'use the default'."""
+    assert PlanParameters().resolved("single-sweep").groups == (1,)
+    assert PlanParameters().resolved("double-sweep").groups == (1, 2)
+    assert PlanParameters().resolved("hold-sweep").groups == (1, 2)
+    assert PlanParameters().resolved("step").groups == (1,)
+    assert PlanParameters().resolved("blocked-force").groups == ()  # uses group_sets
+    assert PlanParameters(groups=(3,)).resolved("single-sweep").groups == (3,)
+    # resolving changes nothing about the plan
+    assert targets("single-sweep", max_kpa=10, step_kpa=10) == [
+        (0, 0, 0), (10, 0, 0), (0, 0, 0)]
+
+
 @pytest.mark.parametrize(
     ("protocol", "kw", "match"),
     [
