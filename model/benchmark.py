@@ -66,6 +66,7 @@ def run(size: int = 1_000_000, loop_size: int = 2_000, repeats: int = 3, seed: i
             "poses_per_s": rate,
             "cpu_over_wall": cpu / wall,
             "loop_poses": n_loop,
+            "loop_seconds": loop_wall,
             "loop_poses_per_s": loop_rate,
             "speedup_vs_loop": rate / loop_rate,
         }

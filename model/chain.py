@@ -150,8 +150,7 @@ def length_at_lowest_pressure(
     theta = _checks.as_float_array("theta_rad", theta_rad)
     alpha = _checks.nonnegative("alpha_rad", alpha_rad)
     lowest = params.fae_rest_length_mm + law.elongation_range_mm(params.law)[0]
-    reach = np.cos(theta[..., None] + kinematics.PHASES_RAD).max(axis=-1)
-    return lowest + params.radius_mm * alpha * reach
+    return lowest + kinematics.shortest_fae_shortening_mm(theta, alpha, params.radius_mm)
 
 
 def inverse_chain_from_position(

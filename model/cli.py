@@ -14,9 +14,22 @@ from pathlib import Path
 import numpy as np
 
 from model import chain, kinematics, law, statics, workspace
-from model.parameters import DEFAULT_PARAMETERS, PressureLaw, RobotParameters
+from model.parameters import (
+    DEFAULT_PARAMETERS,
+    PressureLaw,
+    RobotParameters,
+    max_fae_diameter_mm,
+)
 
 _KPA_TO_MPA = 1e-3
+
+#: Magnitude limits of the flags. Far beyond any robot of this kind, they keep every product
+#: of the chains (R * alpha, dP * area, ...) well inside float range: no overflow, no inf.
+MIN_LENGTH_MM, MAX_LENGTH_MM = 1e-3, 1e4
+MAX_ABS_THETA_DEG = 360.0
+MAX_ABS_INCREMENT_KPA = 1e4
+MAX_ABS_FORCE_N = 1e6
+MAX_ABS_MOMENT_NMM = 1e9
 
 
 def parse_triplet(flag: str, text: str) -> np.ndarray:
@@ -51,29 +64,79 @@ def finite(flag: str, value: float | None, low: float | None = None, high: float
     return value
 
 
+def length_flag(flag: str, value: float | None) -> float | None:
+    """A length flag (mm): finite, in [MIN_LENGTH_MM, MAX_LENGTH_MM]."""
+    return finite(flag, value, MIN_LENGTH_MM, MAX_LENGTH_MM, "mm")
+
+
+def theta_flag(value: float | None) -> float | None:
+    """--theta-deg: finite, in [-MAX_ABS_THETA_DEG, MAX_ABS_THETA_DEG] (it is periodic)."""
+    return finite("--theta-deg", value, -MAX_ABS_THETA_DEG, MAX_ABS_THETA_DEG, "deg")
+
+
+def triplet_in(flag: str, text: str, low: float, high: float, unit: str,
+               low_open: bool = False) -> np.ndarray:
+    """:func:`parse_triplet` with each value inside ``[low, high]`` (``(low, high]``)."""
+    values = parse_triplet(flag, text)
+    too_low = (values <= low) if low_open else (values < low)
+    if (too_low | (values > high)).any():
+        raise ValueError(f"{flag} = {text!r} is not allowed: each must be in "
+                         f"{'(' if low_open else '['}{low:g}, {high:g}] {unit}")
+    return values
+
+
 def _radius(args: argparse.Namespace) -> float:
     """--radius-mm alone (kinematics needs no other parameter)."""
-    radius = finite("--radius-mm", args.radius_mm, 0.0, None, "mm", True)
+    radius = length_flag("--radius-mm", args.radius_mm)
     return DEFAULT_PARAMETERS.radius_mm if radius is None else radius
+
+
+#: RobotParameters field -> the flag that sets it (fields without a flag keep their default).
+_FIELD_FLAGS = {"radius_mm": "--radius-mm", "fae_rest_length_mm": "--rest-length-mm",
+                "fae_diameter_mm": "--diameter-mm"}
 
 
 def _params(args: argparse.Namespace) -> RobotParameters:
     """Robot parameters from the common flags, each checked with its flag name."""
     d = DEFAULT_PARAMETERS
-    radius = finite("--radius-mm", getattr(args, "radius_mm", None), 0.0, None, "mm", True)
-    rest = finite("--rest-length-mm", getattr(args, "rest_length_mm", None), 0.0, None, "mm",
-                  True)
-    diameter = finite("--diameter-mm", getattr(args, "diameter_mm", None), 0.0, None, "mm", True)
+    radius = length_flag("--radius-mm", getattr(args, "radius_mm", None))
+    rest = length_flag("--rest-length-mm", getattr(args, "rest_length_mm", None))
+    diameter = length_flag("--diameter-mm", getattr(args, "diameter_mm", None))
     the_law = d.law
-    if getattr(args, "law_csv", None) is not None:
-        the_law = _fit_from_csv(args.law_csv, args.law_degree, "--law-csv", "--law-degree").law
-    return RobotParameters(
-        radius_mm=d.radius_mm if radius is None else radius,
-        fae_rest_length_mm=d.fae_rest_length_mm if rest is None else rest,
-        faus_per_fae=d.faus_per_fae,
-        fae_diameter_mm=d.fae_diameter_mm if diameter is None else diameter,
-        law=the_law,
-    )
+    law_csv, law_degree = getattr(args, "law_csv", None), getattr(args, "law_degree", None)
+    if law_degree is not None and law_csv is None:
+        raise ValueError(f"--law-degree = {law_degree} is not allowed without --law-csv: the "
+                         "degree is that of the fit to --law-csv FILE")
+    if law_csv is not None:
+        degree = 2 if law_degree is None else law_degree
+        the_law = _fit_from_csv(law_csv, degree, "--law-csv", "--law-degree").law
+    fields = {
+        "radius_mm": d.radius_mm if radius is None else radius,
+        "fae_rest_length_mm": d.fae_rest_length_mm if rest is None else rest,
+        "fae_diameter_mm": d.fae_diameter_mm if diameter is None else diameter,
+    }
+    has_diameter_flag = hasattr(args, "diameter_mm")
+    limit = max_fae_diameter_mm(fields["radius_mm"])
+    if fields["fae_diameter_mm"] >= limit:  # the one cross-field rule, in the flags' terms
+        r = fields["radius_mm"]
+        if has_diameter_flag:
+            raise ValueError(
+                f"--radius-mm = {r:g} with --diameter-mm = {fields['fae_diameter_mm']:g} is not "
+                f"allowed: neighbouring FAEs would overlap; need --diameter-mm < sqrt(3) * "
+                f"--radius-mm = {limit:.4g} mm (or --radius-mm > "
+                f"{fields['fae_diameter_mm'] / math.sqrt(3.0):.4g} mm)"
+            )
+        raise ValueError(
+            f"--radius-mm = {r:g} is not allowed: neighbouring FAEs of the default diameter "
+            f"D = {fields['fae_diameter_mm']:g} mm would overlap; need --radius-mm > D / sqrt(3) "
+            f"= {fields['fae_diameter_mm'] / math.sqrt(3.0):.4g} mm"
+        )
+    try:
+        return RobotParameters(faus_per_fae=d.faus_per_fae, law=the_law, **fields)
+    except ValueError as exc:  # name the flags and values, not only the fields
+        given = ", ".join(f"{_FIELD_FLAGS[k]} = {v:g}" for k, v in fields.items()
+                          if k != "fae_diameter_mm" or has_diameter_flag)
+        raise ValueError(f"{given} is not allowed: {exc}") from exc
 
 
 def _add_robot_flags(p: argparse.ArgumentParser, rest: bool = True, diameter: bool = False) -> None:
@@ -81,8 +144,9 @@ def _add_robot_flags(p: argparse.ArgumentParser, rest: bool = True, diameter: bo
     if rest:  # every command that uses the law
         p.add_argument("--law-csv", help="replace the paper's law by a fit to this CSV of "
                        "pressure_kpa,elongation_mm rows (FEA or rig data)")
-        p.add_argument("--law-degree", type=int, default=2,
-                       help="polynomial degree of the --law-csv fit (1..6, default 2)")
+        p.add_argument("--law-degree", type=int, default=None,
+                       help="polynomial degree of the --law-csv fit (1..6, default 2; only "
+                       "with --law-csv)")
     p.add_argument("--radius-mm", type=float, default=None,
                    help=f"R, radius of the FAE circle in mm (default {d.radius_mm:g})")
     if rest:
@@ -99,18 +163,16 @@ def _attitude_dict(theta: float, alpha: float, length: float, defined: bool) -> 
 
 
 def _cmd_attitude(args: argparse.Namespace) -> dict:
-    lengths = parse_triplet("--lengths-mm", args.lengths_mm)
-    if (lengths <= 0).any():
-        raise ValueError(f"--lengths-mm = {args.lengths_mm!r} is not allowed: each must be > 0 mm")
+    lengths = triplet_in("--lengths-mm", args.lengths_mm, MIN_LENGTH_MM, MAX_LENGTH_MM, "mm")
     radius = _radius(args)
     att = kinematics.attitude_from_lengths(lengths, radius)
     return _attitude_dict(*att) | {"radius_mm": radius}
 
 
 def _cmd_lengths(args: argparse.Namespace) -> dict:
-    theta = finite("--theta-deg", args.theta_deg, unit="deg")
+    theta = theta_flag(args.theta_deg)
     alpha = finite("--alpha-deg", args.alpha_deg, 0.0, 360.0, "deg", high_open=True)
-    length = finite("--length-mm", args.length_mm, 0.0, None, "mm", low_open=True)
+    length = length_flag("--length-mm", args.length_mm)
     radius = _radius(args)
     lengths = kinematics.lengths_from_attitude(
         math.radians(theta), math.radians(alpha), length, radius
@@ -143,6 +205,7 @@ def _cmd_inverse(args: argparse.Namespace) -> dict:
         if position[0] == position[1] == 0.0 and position[2] <= 0.0:
             raise ValueError(f"--position-mm = {args.position_mm!r} is not allowed: on the axis "
                              "the target needs z > 0 mm (no arc of < 360 deg ends there)")
+        _check_reachable(args.position_mm, position, params)
         att, r = chain.inverse_chain_from_position(position, params)
         target = _attitude_dict(*att)
     else:
@@ -151,9 +214,9 @@ def _cmd_inverse(args: argparse.Namespace) -> dict:
         if missing:
             raise ValueError(f"{', '.join(missing)} missing: give --theta-deg, --alpha-deg and "
                              "--length-mm, or --position-mm X,Y,Z")
-        theta = finite("--theta-deg", args.theta_deg, unit="deg")
+        theta = theta_flag(args.theta_deg)
         alpha = finite("--alpha-deg", args.alpha_deg, 0.0, 360.0, "deg", high_open=True)
-        length = finite("--length-mm", args.length_mm, 0.0, None, "mm", low_open=True)
+        length = length_flag("--length-mm", args.length_mm)
         r = chain.inverse_chain(math.radians(theta), math.radians(alpha), length, params)
         target = _attitude_dict(math.radians(theta), math.radians(alpha), length, alpha > 0)
     return {
@@ -166,24 +229,59 @@ def _cmd_inverse(args: argparse.Namespace) -> dict:
     }
 
 
+def _check_reachable(text: str, position: np.ndarray, params: RobotParameters) -> None:
+    """--position-mm inside the workspace's necessary bounds, before any solving."""
+    max_distance, max_polar = workspace.reachable_bounds(params)
+    distance = math.hypot(*position)  # hypot scales: no overflow at 1e308
+    polar = math.atan2(math.hypot(position[0], position[1]), position[2])
+    if distance > max_distance or polar > max_polar:
+        raise ValueError(
+            f"--position-mm = {text!r} is not allowed: outside the reachable workspace; need "
+            f"distance from the base centre <= {max_distance:.6g} mm (the longest central "
+            f"length the law gives) and angle from the z axis <= {math.degrees(max_polar):.4g} "
+            f"deg (half the largest bend), so z > 0 (given: {distance:.4g} mm, "
+            f"{math.degrees(polar):.4g} deg)"
+        )
+
+
+def _check_force_length(theta: float, alpha: float, length: float | None,
+                        args: argparse.Namespace, params: RobotParameters) -> None:
+    """--length-mm long enough that every FAE length of eqs. (1)-(3) is > 0."""
+    if length is None:
+        return
+    bound = float(kinematics.shortest_fae_shortening_mm(
+        np.asarray(theta), np.asarray(alpha), params.radius_mm))
+    if length <= bound:
+        raise ValueError(
+            f"--length-mm = {length:g} with --alpha-deg = {args.alpha_deg:g}, --theta-deg = "
+            f"{args.theta_deg:g} and --radius-mm = {params.radius_mm:g} is not allowed: the "
+            f"shortest FAE would have length <= 0 (eqs. (1)-(3)); need --length-mm > "
+            f"{bound:.6g} mm (R * alpha * max_i cos(theta + phi_i))"
+        )
+
+
 def _cmd_force(args: argparse.Namespace) -> dict:
     params = _params(args)
-    theta = math.radians(finite("--theta-deg", args.theta_deg, unit="deg"))
-    length = finite("--length-mm", args.length_mm, 0.0, None, "mm", low_open=True)
+    theta = math.radians(theta_flag(args.theta_deg))
+    length = length_flag("--length-mm", args.length_mm)
     if args.increments_kpa is not None:
         if args.force_n is not None or args.moment_nmm is not None:
             raise ValueError("--increments-kpa is not allowed together with --force-n or "
                              "--moment-nmm: give one direction")
         alpha = math.radians(finite("--alpha-deg", args.alpha_deg, 0.0, 180.0, "deg",
                                     high_open=True))
-        dp_kpa = parse_triplet("--increments-kpa", args.increments_kpa)
+        dp_kpa = triplet_in("--increments-kpa", args.increments_kpa, -MAX_ABS_INCREMENT_KPA,
+                            MAX_ABS_INCREMENT_KPA, "kPa")
+        _check_force_length(theta, alpha, length, args, params)
         length = _force_length(theta, alpha, length, params)
         load = statics.load_for_increments(theta, alpha, length, dp_kpa * _KPA_TO_MPA, params)
     elif args.force_n is not None:
         alpha = math.radians(finite("--alpha-deg", args.alpha_deg, 0.0, 90.0, "deg",
                                     high_open=True))
-        force = finite("--force-n", args.force_n, unit="N")
-        moment = finite("--moment-nmm", args.moment_nmm, unit="N*mm") or 0.0
+        force = finite("--force-n", args.force_n, -MAX_ABS_FORCE_N, MAX_ABS_FORCE_N, "N")
+        moment = finite("--moment-nmm", args.moment_nmm, -MAX_ABS_MOMENT_NMM,
+                        MAX_ABS_MOMENT_NMM, "N*mm") or 0.0
+        _check_force_length(theta, alpha, length, args, params)
         length = _force_length(theta, alpha, length, params)
         load = statics.increments_for_load(theta, alpha, length, force, moment, params)
     else:
@@ -220,21 +318,63 @@ def _force_length(theta: float, alpha: float, length: float | None,
     return float(chain.length_at_lowest_pressure(theta, alpha, params))
 
 
+#: Grids at least this large (samples) show a live progress line on stderr.
+PROGRESS_MIN_SAMPLES = 100_000
+
+
 def _cmd_workspace(args: argparse.Namespace) -> dict:
     params = _params(args)
-    if not 2 <= args.samples <= workspace.MAX_SAMPLES_PER_GROUP:
-        raise ValueError(f"--samples = {args.samples} is not allowed: integer in "
-                         f"[2, {workspace.MAX_SAMPLES_PER_GROUP}]")
+    n = workspace.check_samples(args.samples, "--samples")
     if args.png is not None:
         png = Path(args.png)
         if png.suffix.lower() != ".png" or not png.parent.exists():
             raise ValueError(f"--png = {args.png!r} is not allowed: need a .png file name in an "
                              "existing folder")
-    ws = workspace.sample_workspace(args.samples, params)
-    out = workspace.summarize(ws)
+    total = n**3
+    if total >= PROGRESS_MIN_SAMPLES:
+        with _Progress(total) as advance:
+            out = workspace.scan_workspace(n, params, progress=advance)
+    else:
+        out = workspace.scan_workspace(n, params)
     if args.png is not None:
-        out["png"] = str(workspace.plot_workspace(ws, args.png))
+        drawn = workspace.plot_sample(n, params)
+        out["png"] = str(workspace.plot_workspace(drawn, args.png, total_samples=total))
+        out["plotted_samples"] = int(drawn.alpha_rad.size)
     return out
+
+
+class _Progress:
+    """Rich progress line on stderr (count, rate, elapsed); yields ``advance(done, total)``."""
+
+    def __init__(self, total: int) -> None:
+        from rich.console import Console
+        from rich.progress import (
+            BarColumn,
+            MofNCompleteColumn,
+            Progress,
+            TextColumn,
+            TimeElapsedColumn,
+        )
+
+        self._progress = Progress(
+            TextColumn("workspace"), BarColumn(), MofNCompleteColumn(),
+            TextColumn("samples, {task.fields[rate]}"), TimeElapsedColumn(),
+            console=Console(stderr=True),
+        )
+        self._task = self._progress.add_task("workspace", total=total, rate="- samples/s")
+
+    def __enter__(self):
+        self._progress.start()
+
+        def advance(done: int, total: int) -> None:
+            elapsed = self._progress.tasks[0].elapsed or 0.0
+            rate = f"{done / elapsed:,.0f} samples/s" if elapsed > 0 else "- samples/s"
+            self._progress.update(self._task, completed=done, rate=rate)
+
+        return advance
+
+    def __exit__(self, *exc: object) -> None:
+        self._progress.stop()
 
 
 def read_law_csv(path: str, flag: str = "--csv") -> tuple[np.ndarray, np.ndarray]:

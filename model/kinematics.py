@@ -81,6 +81,18 @@ def lengths_from_attitude(
     return length[..., None] - r_alpha * np.cos(theta[..., None] + PHASES_RAD)
 
 
+def shortest_fae_shortening_mm(
+    theta_rad: NDArray[np.float64], alpha_rad: NDArray[np.float64], radius_mm: ArrayLike
+) -> NDArray[np.float64]:
+    """``L - min_i L_i = R alpha max_i cos(theta + phi_i)`` in mm, from eqs. (1)-(3).
+
+    How much shorter than the central length the shortest FAE is: every FAE length is
+    positive exactly when ``L`` exceeds this. Unchecked (callers validate their inputs).
+    """
+    reach = np.cos(np.asarray(theta_rad)[..., None] + PHASES_RAD).max(axis=-1)
+    return np.asarray(radius_mm, dtype=float) * np.asarray(alpha_rad) * reach
+
+
 def attitude_unchecked(lengths: NDArray[np.float64], radius: NDArray[np.float64]) -> Attitude:
     """:func:`attitude_from_lengths` without input checks (for callers that checked)."""
     l1, l2, l3 = lengths[..., 0], lengths[..., 1], lengths[..., 2]

@@ -162,11 +162,19 @@ def extended_pressure_kpa(law: PressureLaw, elongation_mm: float) -> float | Non
     """
     coeffs = list(effective_coefficients(law))
     coeffs[0] -= float(elongation_mm)
+    if not all(np.isfinite(coeffs)):
+        return None
     derivative = npoly.polyder(effective_coefficients(law))
+    # A huge target (1e308 mm) overflows the companion matrix: no root worth reporting then.
+    with np.errstate(all="ignore"):
+        try:
+            candidates = np.atleast_1d(npoly.polyroots(coeffs))
+        except np.linalg.LinAlgError:
+            return None
     roots = [
         r.real
-        for r in np.atleast_1d(npoly.polyroots(coeffs))
-        if abs(r.imag) < 1e-9 and npoly.polyval(r.real, derivative) > 0.0
+        for r in candidates
+        if np.isfinite(r) and abs(r.imag) < 1e-9 and npoly.polyval(r.real, derivative) > 0.0
     ]
     if not roots:
         return None

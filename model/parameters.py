@@ -15,6 +15,7 @@ the difference because the un-inflated groups carry it too. ``alpha = 60 deg`` t
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -38,8 +39,26 @@ def first_maximum_kpa(coefficients_mm: tuple[float, ...]) -> float | None:
 
 
 def _require_finite_positive(name: str, value: float) -> None:
-    if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
+    # bool is an int subclass: True would pass as 1 mm without the explicit exclusion.
+    if isinstance(value, bool) or not (
+        isinstance(value, numbers.Real) and math.isfinite(value) and value > 0
+    ):
         raise ValueError(f"{name} = {value!r} is not allowed: must be a finite number > 0")
+
+
+def _as_float(name: str, value: object) -> float:
+    """``float(value)`` for a real number (not bool, not str), else ``ValueError`` naming it."""
+    if isinstance(value, bool | str | bytes) or not isinstance(value, numbers.Real):
+        raise ValueError(f"{name} = {value!r} is not allowed: must be a real number")
+    return float(value)
+
+
+def max_fae_diameter_mm(radius_mm: float) -> float:
+    """Largest D (mm) for which neighbouring FAEs on the circle of radius R don't overlap.
+
+    The centres of two neighbouring FAEs are ``sqrt(3) R`` apart (120 deg on the circle).
+    """
+    return math.sqrt(3.0) * radius_mm
 
 
 @dataclass(frozen=True)
@@ -65,16 +84,30 @@ class PressureLaw:
     zero_offset: bool = True
 
     def __post_init__(self) -> None:
-        coeffs = tuple(float(c) for c in self.coefficients_mm)
+        raw = self.coefficients_mm
+        if isinstance(raw, str | bytes) or not isinstance(raw, tuple | list | np.ndarray):
+            raise ValueError(
+                f"coefficients_mm = {raw!r} is not allowed: need a sequence of at least 2 "
+                "finite numbers (c0, c1, ...)"
+            )
+        coeffs = tuple(_as_float(f"coefficients_mm[{k}]", c) for k, c in enumerate(raw))
         if len(coeffs) < 2 or not all(math.isfinite(c) for c in coeffs):
             raise ValueError(
                 f"coefficients_mm = {self.coefficients_mm!r} is not allowed: "
                 "need at least 2 finite coefficients (c0, c1, ...)"
             )
         object.__setattr__(self, "coefficients_mm", coeffs)
+        if not isinstance(self.zero_offset, bool | np.bool_):
+            raise ValueError(
+                f"zero_offset = {self.zero_offset!r} is not allowed: must be True or False"
+            )
+        object.__setattr__(self, "zero_offset", bool(self.zero_offset))
+        lo = _as_float("min_pressure_kpa", self.min_pressure_kpa)
         if self.max_pressure_kpa is None:
             object.__setattr__(self, "max_pressure_kpa", self._default_max())
-        lo, hi = float(self.min_pressure_kpa), float(self.max_pressure_kpa)
+        hi = _as_float("max_pressure_kpa", self.max_pressure_kpa)
+        object.__setattr__(self, "min_pressure_kpa", lo)
+        object.__setattr__(self, "max_pressure_kpa", hi)
         if not (math.isfinite(lo) and math.isfinite(hi) and 0.0 <= lo < hi):
             raise ValueError(
                 f"pressure range [{lo}, {hi}] kPa is not allowed: need 0 <= min < max, finite"
@@ -115,15 +148,20 @@ class RobotParameters:
         _require_finite_positive("radius_mm", self.radius_mm)
         _require_finite_positive("fae_rest_length_mm", self.fae_rest_length_mm)
         _require_finite_positive("fae_diameter_mm", self.fae_diameter_mm)
-        if not (isinstance(self.faus_per_fae, int) and 1 <= self.faus_per_fae <= 20):
+        faus = self.faus_per_fae
+        if isinstance(faus, bool) or not (isinstance(faus, numbers.Integral) and 1 <= faus <= 20):
+            raise ValueError(f"faus_per_fae = {faus!r} is not allowed: integer in [1, 20]")
+        object.__setattr__(self, "faus_per_fae", int(faus))
+        if not isinstance(self.law, PressureLaw):
             raise ValueError(
-                f"faus_per_fae = {self.faus_per_fae!r} is not allowed: integer in [1, 20]"
+                f"law = {self.law!r} is not allowed: must be a PressureLaw "
+                "(e.g. model.law.fit_law(...).law)"
             )
-        if self.fae_diameter_mm >= math.sqrt(3.0) * self.radius_mm:
+        if self.fae_diameter_mm >= max_fae_diameter_mm(self.radius_mm):
             raise ValueError(
                 f"fae_diameter_mm = {self.fae_diameter_mm} with radius_mm = {self.radius_mm}: "
                 f"neighbouring FAEs would overlap; need fae_diameter_mm < sqrt(3)*radius_mm "
-                f"= {math.sqrt(3.0) * self.radius_mm:.3f}"
+                f"= {max_fae_diameter_mm(self.radius_mm):.3f}"
             )
 
 

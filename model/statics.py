@@ -255,9 +255,11 @@ def _check_attitude(theta_rad: ArrayLike, alpha_rad: ArrayLike, length_mm: Array
     alpha = _checks.in_range("alpha_rad", alpha_rad, 0.0, alpha_max, "rad", high_open=True)
     lengths = kinematics.lengths_from_attitude(theta, alpha, length_mm, params.radius_mm)
     if not (lengths > 0.0).all():
+        bound = kinematics.shortest_fae_shortening_mm(theta, alpha, params.radius_mm)
         raise ValueError(
-            f"length_mm = {length_mm} with alpha_rad = {alpha_rad} gives an FAE length <= 0: "
-            f"need length_mm > radius_mm * alpha_rad"
+            f"length_mm = {length_mm} with alpha_rad = {alpha_rad} and theta_rad = {theta_rad} "
+            f"gives an FAE length <= 0: need length_mm > radius_mm * alpha_rad * "
+            f"max_i cos(theta_rad + phi_i) = {np.max(bound):.6g} mm"
         )
     return theta, alpha, lengths
 

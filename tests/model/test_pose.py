@@ -120,3 +120,31 @@ def test_pose_bad_input_and_batch():
         platform_pose(0.0, 1.0, -10.0)
     position, rot = platform_pose(np.zeros((2, 3)), 0.5, 100.0)
     assert position.shape == (2, 3, 3) and rot.shape == (2, 3, 3, 3)
+
+
+def _arc_lengths_of_attachment_points(rot, position, alpha):
+    """Arc length (alpha, chord) from each base attachment point to its platform image."""
+    arcs = []
+    for azimuth in AZIMUTHS_RAD:
+        base = R * np.array([math.cos(azimuth), math.sin(azimuth), 0.0])
+        chord = np.linalg.norm(position + rot @ base - base)
+        arcs.append(chord * (alpha / 2) / math.sin(alpha / 2))
+    return np.array(arcs)
+
+
+@pytest.mark.parametrize("theta", [0.7, -1.3, 2.5])
+def test_rz_ry_without_the_trailing_rz_is_not_torsion_free(theta):
+    """Why ``Rz(theta) Ry(alpha) Rz(-theta)``: the shorter ``Rz(theta) Ry(alpha)`` has the same
+    platform normal but twists the platform by theta about it, so its attachment points no
+    longer end arcs of the lengths of eqs. (1)-(3)."""
+    alpha, length = 0.8, 120.0
+    position, rot = platform_pose(theta, alpha, length)
+    expected = lengths_from_attitude(theta, alpha, length, R)
+    np.testing.assert_allclose(_arc_lengths_of_attachment_points(rot, position, alpha),
+                               expected, rtol=1e-10)
+    twisted = rz(theta) @ ry(alpha)
+    np.testing.assert_allclose(twisted[:, 2], rot[:, 2], atol=1e-13)  # same normal ...
+    wrong = _arc_lengths_of_attachment_points(twisted, position, alpha)
+    assert np.abs(wrong - expected).max() > 1.0  # ... but arcs off by more than 1 mm
+    # The twist is theta about the platform normal: twisted = rot @ Rz(theta).
+    np.testing.assert_allclose(twisted, rot @ rz(theta), atol=1e-13)
