@@ -80,11 +80,16 @@ def _run(args: argparse.Namespace) -> dict:
             raise ValueError(f"--calibration = {args.calibration} is not allowed: {exc}") from exc
     if not 1 <= args.rate_hz <= 1000:
         raise ValueError(f"--rate-hz = {args.rate_hz} is not allowed: 1 to 1000 Hz")
+    if not 0 <= args.reconnect_attempts <= 10_000:
+        raise ValueError(
+            f"--reconnect-attempts = {args.reconnect_attempts} is not allowed: 0 to 10000"
+        )
     return run_protocol(
         args.protocol, args.port, args.db, params, port_file=args.port_file, note=args.note,
         resume=args.resume, calibration=calibration,
         max_kpa=args.max_kpa if args.resume is not None else None,
         rate_hz=args.rate_hz, progress=not args.no_progress,
+        rig_options={"reconnect_attempts": args.reconnect_attempts},
     )
 
 
@@ -185,6 +190,9 @@ def register(group: argparse._SubParsersAction, common: argparse.ArgumentParser)
     p.add_argument("--note", default="", help="operator note stored with the run")
     p.add_argument("--resume", type=int, metavar="RUN_ID",
                    help="resume an interrupted run from its last completed point")
+    p.add_argument("--reconnect-attempts", type=int, default=50,
+                   help="after a lost link, reopen attempts (back-off 0.02 s doubling to "
+                   "0.1 s, so 50 = about 5 s) before the run fails (default 50)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     p.set_defaults(handler=_run)
 

@@ -69,6 +69,8 @@ class Firmware:
         self._over_count = [0] * N_CHANNELS
         self._last_host_us = None  # watchdog disarmed until the first valid host frame
         self.heartbeat_lost = False
+        # (now_us at the vent, ms since the last valid host frame) of the latest watchdog vent
+        self.watchdog_vent = None
         self.vent_events = []  # (now_us, reason) for every vent of all channels
         sensors = [wire.SENSOR_DISTANCE, wire.SENSOR_IMU]
         sensors.extend(wire.SENSOR_FORCE_0 + i for i in range(N_FORCE))
@@ -223,8 +225,9 @@ class Firmware:
         ):
             self.heartbeat_lost = True
             self._vent_all(wire.FAULT_HEARTBEAT_LOST)
-            self._fault(wire.FAULT_HEARTBEAT_LOST, wire.CHANNEL_NONE,
-                        (now - self._last_host_us) / 1000.0)
+            elapsed_ms = (now - self._last_host_us) / 1000.0
+            self.watchdog_vent = (now, elapsed_ms)
+            self._fault(wire.FAULT_HEARTBEAT_LOST, wire.CHANNEL_NONE, elapsed_ms)
         for ch in range(N_CHANNELS):
             loop = self.loops[ch]
             if not loop.vented:

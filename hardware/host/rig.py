@@ -191,6 +191,11 @@ class Rig:
         return self._link_up.is_set()
 
     @property
+    def link_failed(self) -> str | None:
+        """Why the link is gone for good (reconnect attempts used up), else None."""
+        return self._link_failed
+
+    @property
     def max_kpa(self) -> float:
         if self.info is None:
             raise LinkLostError("not connected: call connect() first")
@@ -448,8 +453,13 @@ class Rig:
     def _wait_link(self, timeout_s: float) -> None:
         if self._closed:
             raise LinkLostError("rig is closed")
-        if not self._link_up.wait(timeout_s):
-            raise LinkLostError(self._link_failed or f"link down for more than {timeout_s} s")
+        deadline = time.monotonic() + timeout_s
+        # in slices, so a link given up by the reader fails the command at once
+        while not self._link_up.wait(min(0.05, max(0.0, deadline - time.monotonic()))):
+            if self._link_failed is not None:
+                raise LinkLostError(self._link_failed)
+            if time.monotonic() >= deadline:
+                raise LinkLostError(f"link down for more than {timeout_s} s")
 
     # -- threads ------------------------------------------------------------------------------
     def _heartbeat_loop(self) -> None:

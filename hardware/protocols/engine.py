@@ -23,6 +23,7 @@ class RigLike(Protocol):
 
     link_generation: int
     last_ack_t_us: int
+    link_failed: str | None  # set when the reconnect attempts are used up
 
     def set_pressure(self, targets_kpa: Sequence[float]) -> object: ...
 
@@ -118,6 +119,9 @@ class RunEngine:
             give_up = time.monotonic() + point.dwell_s + self.sample_timeout_s
             while not self.acq.point_complete.is_set() and \
                     self.rig.link_generation == generation:
+                failed = self.rig.link_failed
+                if failed:  # reconnect attempts used up: fail now, not after the timeout
+                    raise RuntimeError(f"point {point.index}: {failed}")
                 if time.monotonic() > give_up:
                     raise RuntimeError(
                         f"point {point.index}: no sample taken after its {point.dwell_s} s "

@@ -287,6 +287,7 @@ class SimulatorServer:
         self._close_at: float | None = None
         self._awaiting_host_since: float | None = None
         self._schedule = self.plan.timed_events()
+        self._watchdog_vent = None  # the firmware's last watchdog vent already logged
         self.endpoints: list = []
         self._tmpdir = None
         self.port_file = Path(port_file) if port_file is not None else None
@@ -427,6 +428,7 @@ class SimulatorServer:
                 if not stalled:
                     self._pump_input()
                 self.firmware.step()
+                self._log_watchdog_vent()
                 if not stalled:
                     for endpoint in self.endpoints:
                         endpoint.flush()
@@ -436,6 +438,15 @@ class SimulatorServer:
         finally:
             self.close()
         return self.summary()
+
+    def _log_watchdog_vent(self) -> None:
+        """A status line per watchdog vent: its FAULT frame may be lost (a disconnect), so
+        the simulator's log is where a test reads when the device vented."""
+        vent = self.firmware.watchdog_vent
+        if vent is not None and vent is not self._watchdog_vent:
+            self._watchdog_vent = vent
+            self._status("watchdog_vent", t_s=round(vent[0] / 1e6, 6),
+                         since_host_ms=round(vent[1], 3))
 
     def _pump_input(self) -> None:
         for endpoint in self.endpoints:

@@ -73,6 +73,7 @@ class SimProcess:
         self.port_file = tmp_path / "port.txt"
         self.log_path = tmp_path / "sim-stderr.jsonl"
         self.events: list[dict] = []
+        self.watchdog_vents: list[dict] = []  # {"t_s", "since_host_ms"} per watchdog vent
         self.summary: dict = {}
         cmd = [sys.executable, "-m", "hardware.simulator", "--port-file", str(self.port_file),
                "--seed", str(seed), "--faults", faults, *extra]
@@ -92,6 +93,9 @@ class SimProcess:
                     self.url = event.get("url")
 
     def stop(self) -> None:
+        """Stop the simulator and parse its logs (idempotent: a second call changes nothing)."""
+        if self.proc.returncode is not None:
+            return
         self.proc.terminate()
         out, _ = self.proc.communicate(timeout=20)
         with contextlib.suppress(json.JSONDecodeError):
@@ -101,6 +105,8 @@ class SimProcess:
                 event = json.loads(line)
                 if event.get("event") == "fault":
                     self.events.append(event)
+                elif event.get("event") == "watchdog_vent":
+                    self.watchdog_vents.append(event)
 
     def lost_seqs(self) -> set[int]:
         """Device sequence numbers the injected faults cost (as the simulator logged them)."""

@@ -67,6 +67,8 @@ def test_bad_inputs_exit_2_with_one_line(tmp_path, capsys):
         (["rig", "run", "single-sweep", "--port", "loop://", "--db", str(db), "--groups",
           "1,x"], "--groups = '1,x'"),
         (["rig", "run", "--port", "loop://", "--db", str(db)], "PROTOCOL = None"),
+        (["rig", "run", "step", "--port", "loop://", "--db", str(db), "--reconnect-attempts",
+          "-1"], "--reconnect-attempts = -1 is not allowed"),
         (["rig", "run", "--port", "loop://", "--db", str(db), "--resume", "1"],
          "--resume = 1 is not allowed: that run already succeeded"),
     ]

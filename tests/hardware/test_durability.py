@@ -35,7 +35,8 @@ while True:
     now = time.time()
     writer.add_sample(SampleRow(now, seq * 1000, seq & 0xFFFF, 1.0, 2.0, 3.0, 100.0,
                                 0.0, 0.0, 0.0, 0.0, 0.0, 9.81, 1, 2, 3, 0, 0))
-    print(seq, repr(now), flush=True)
+    sys.stdout.write(f"{seq} {now!r}\n")  # one write: a kill never splits a line
+    sys.stdout.flush()
     seq += 1
 """
 
@@ -60,8 +61,9 @@ def test_kill_9_loses_at_most_200_ms_and_never_corrupts(tmp_path):
         os.kill(child.pid, signal.SIGKILL)
         # lines written before the kill are still in the pipe
         for line in child.stdout:
-            seq, t = line.split()
-            produced[int(seq)] = float(t)
+            fields = line.split()
+            if line.endswith("\n") and len(fields) == 2:  # not a line cut by the kill
+                produced[int(fields[0])] = float(fields[1])
     finally:
         child.kill()
         child.wait()  # reap: a zombie's PID still looks alive to os.kill(pid, 0)

@@ -17,14 +17,19 @@ from hardware.protocol import wire
 from hardware.protocol.messages import SetPressure
 from hardware.protocols import PlanParameters
 from hardware.protocols.runner import run_protocol
+from hardware.simulator.server import DISCONNECT_DRAIN_S
 from tests.hardware.host_sim import events, gap_seqs, sample_seqs, simulator_process
 
 QUICK = PlanParameters(max_kpa=20, step_kpa=10, dwell_s=0.4)
 #: watchdog timeout (500 ms) + two 1 ms control ticks of the firmware: what the device reports
 VENT_BOUND_MS = 502.0
-#: Measured on the simulator's wall clock the vent can come later by the simulator thread's
-#: scheduling delay (it shares the GIL with the host under test): allow 25 ms for that.
+#: Measured on the simulator's wall clock the vent can come later by the simulator loop's
+#: scheduling delay (a thread sharing the GIL with the host under test, or a process on a
+#: loaded 2-core machine): allow 25 ms for that.
 SCHEDULING_MARGIN_MS = 25.0
+#: Disconnect scenario: down 0.7 s, longer than the 0.5 s watchdog plus the 50 ms drain
+#: during which host frames still arrive, so the device must vent during the outage.
+DISCONNECT_AT_S, DISCONNECT_S = 0.8, 0.7
 HEARTBEAT_PERIOD_MS = 100.0
 
 
@@ -62,7 +67,8 @@ def test_corrupt_and_drop_lose_exactly_the_injected_frames(tmp_path):
 @pytest.mark.parametrize("transport", ["pty", "tcp"])
 def test_disconnect_reconnects_and_loses_only_the_outage(tmp_path, transport):
     extra = ["--tcp", "0"] if transport == "tcp" else []
-    with simulator_process(tmp_path, "disconnect=0.3@0.8s", seed=4, extra=extra) as sim:
+    spec = f"disconnect={DISCONNECT_S}@{DISCONNECT_AT_S}s"
+    with simulator_process(tmp_path, spec, seed=4, extra=extra) as sim:
         if transport == "tcp":
             res = run_protocol("single-sweep", sim.url, tmp_path / "runs.db", QUICK,
                                progress=False)
@@ -87,6 +93,21 @@ def test_disconnect_reconnects_and_loses_only_the_outage(tmp_path, transport):
     # the point interrupted by the outage was held again in full
     assert any("restart" in json.loads(d) for *_, d in events(db, run_id, "note"))
     assert len(events(db, run_id, "point_done")) == res["points_total"]
+    # The device vented on lost heartbeats, within 500 ms (+ ticks + scheduling) of the
+    # last host frame and during the outage. Its FAULT(HEARTBEAT_LOST) frame went out while
+    # the link was down (lost with the outage), so the simulator's log gives the time ...
+    (vent,) = sim.watchdog_vents
+    assert 500.0 <= vent["since_host_ms"] <= VENT_BOUND_MS + SCHEDULING_MARGIN_MS
+    last_host_s = vent["t_s"] - vent["since_host_ms"] / 1000
+    # no host frame got through after the cut (the link drains for 50 ms, then closes) ...
+    assert last_host_s <= DISCONNECT_AT_S + DISCONNECT_DRAIN_S + SCHEDULING_MARGIN_MS / 1000
+    # ... and the vent came before the link was back
+    assert vent["t_s"] < DISCONNECT_AT_S + DISCONNECT_S
+    # ... and the host saw the device report it: FAULT(CLEARED, value HEARTBEAT_LOST) on the
+    # first host frame after the reconnect.
+    faults = [json.loads(d) for *_, d in events(db, run_id, "fault")]
+    assert [(f["code"], f["value"]) for f in faults] == [
+        (wire.FAULT_CLEARED, wire.FAULT_HEARTBEAT_LOST)]
 
 
 def test_stall_holds_bytes_device_vents_and_point_is_repeated(tmp_path):
@@ -199,3 +220,42 @@ def test_property_no_command_sequence_exceeds_the_maximum(tmp_path):
         time.sleep(0.6)  # the final, sustained request at the limit
     assert len(peak) > 1000
     assert max_kpa - 1.0 <= max(peak) <= max_kpa + 0.6  # reached the limit, never beyond
+
+
+def test_outage_beyond_the_reconnect_budget_fails_the_run_and_resume_completes(tmp_path,
+                                                                              capsys):
+    """A disconnect (1.5 s) longer than the reconnect budget (4 attempts, ~0.25 s): the run
+    fails mid-way (exit 1, ``fail``, points kept); once the device is back ``--resume``
+    runs the remaining points only."""
+    import os
+    import sqlite3
+
+    from validation.cli import run
+
+    db = tmp_path / "runs.db"
+    port_file = str(tmp_path / "port.txt")
+    with simulator_process(tmp_path, "disconnect=1.5@1.3s", seed=6) as sim:
+        code = run(["rig", "run", "single-sweep", "--port-file", port_file, "--db", str(db),
+                    "--max-kpa", "30", "--step-kpa", "10", "--dwell-s", "0.4",
+                    "--reconnect-attempts", "4", "--no-progress"])
+        err = capsys.readouterr().err
+        assert code == 1, err
+        assert "4 reconnect attempts failed" in err and "Traceback" not in err
+        with sqlite3.connect(db) as c:
+            ((run_id, status),) = c.execute("SELECT id, exit_status FROM runs").fetchall()
+        assert status == "fail"
+        done_before = {json.loads(d)["point"] for *_, d in events(db, run_id, "point_done")}
+        assert 1 <= len(done_before) < 5  # failed mid-run, completed points kept
+        pty_link = sim.port_file.read_text().strip()
+        deadline = time.monotonic() + 10
+        while not os.path.exists(pty_link):  # the simulator reopens the pty after 1.5 s
+            assert time.monotonic() < deadline, "simulator did not reopen its pty"
+            time.sleep(0.05)
+        assert run(["rig", "run", "--resume", str(run_id), "--port-file", port_file, "--db",
+                    str(db), "--no-progress", "--json"]) == 0
+        res = json.loads(capsys.readouterr().out)
+    assert res["exit_status"] == "success" and res["points_done"] == res["points_total"] == 5
+    done = [json.loads(d)["point"] for *_, d in events(db, run_id, "point_done")]
+    assert sorted(done) == list(range(5))  # each point exactly once over both attempts
+    assert {p["point"] for p in res["points"]} == set(range(5)) - done_before
+

@@ -28,7 +28,7 @@ CASES = {
     "single-sweep": PlanParameters(max_kpa=20, step_kpa=10, dwell_s=0.4, groups=(2,)),
     "double-sweep": PlanParameters(max_kpa=20, step_kpa=10, dwell_s=0.4),
     "hold-sweep": PlanParameters(max_kpa=20, step_kpa=20, dwell_s=0.4, hold_kpa=(10, 20)),
-    "step": PlanParameters(max_kpa=20, dwell_s=0.5, groups=(1, 3)),
+    "step": PlanParameters(max_kpa=20, dwell_s=0.6, groups=(1, 3)),
     "blocked-force": PlanParameters(max_kpa=20, step_kpa=10, dwell_s=0.4, base_kpa=10,
                                     group_sets=((1,), (1, 2, 3))),
 }
@@ -79,8 +79,10 @@ def test_protocol_runs_into_the_database(served, protocol):
             for ch in ("p1_kpa", "p3_kpa"):  # the commanded channels
                 m = step[ch]
                 # 20 kPa at the 100 kPa/s slew limit: 10-90 % of the ramp takes 0.16 s,
-                # plus the valve lag; settled within the 0.5 s dwell
-                assert 0.15 <= m["rise_time_s"] <= 0.35 and m["settling_time_s"] < 0.5
+                # plus the valve lag; settled (2 % band) within the dwell: about 0.4 s
+                # nominally, later when a loaded machine delays the simulator's control
+                # ticks (0.504 s seen at load 3), hence a 0.6 s dwell
+                assert 0.15 <= m["rise_time_s"] <= 0.35 and m["settling_time_s"] < 0.6
             assert "p2_kpa" not in step and step["alpha_deg"]["rise_time_s"] > 0
 
 
