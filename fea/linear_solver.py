@@ -113,11 +113,11 @@ class SparsePattern:
         return np.concatenate(out) if out else np.zeros(0, dtype=np.int64)
 
     def partial_data(self, positions: np.ndarray, values: list[np.ndarray],
-                     size: int | None = None) -> np.ndarray:
+                     size: int | None = None, out: np.ndarray | None = None) -> np.ndarray:
         """CSR data of some blocks' values (``positions`` from ``positions``, or remapped into
-        another layout of ``size`` entries)."""
-        return np.bincount(positions, weights=np.concatenate([v.ravel() for v in values]),
-                           minlength=self.nnz if size is None else size)
+        another layout of ``size`` entries); ``out``: scratch for the concatenated values."""
+        flat = np.concatenate([v.reshape(-1) for v in values], out=out)
+        return np.bincount(positions, weights=flat, minlength=self.nnz if size is None else size)
 
     def csr_data(self, values: list[np.ndarray]) -> np.ndarray:
         """CSR data from the per-block values (in the blocks' order and layout).

@@ -93,6 +93,7 @@ class StepOutcome:
     iterations: int
     norms: list[float]
     reason: str = ""
+    first_dx: np.ndarray | None = None  # the first Newton correction (initial slope)
 
 
 class NewtonSolver:
@@ -206,8 +207,10 @@ class NewtonSolver:
             return StepOutcome(False, x, None, 0, [], self._inverted(ev))
         norms: list[float] = []
         merit, parts = self._norms(ev, x, t)
+        merit0 = merit
         reference = None  # merit after the first iteration, for divergence detection
         energy_ref = 0.0  # largest |dx_u . R_u| of this step's iterations (energy criterion)
+        first_dx = None
         for it in range(1, p.max_newton_iterations + 1):
             dc = target_c - x[self.con]
             rhs = -ev.residual[s.free_dofs]
@@ -220,8 +223,10 @@ class NewtonSolver:
             dx = np.zeros(s.n)
             dx[s.free_dofs] = dxf
             dx[self.con] = dc
+            first_dx = dx if it == 1 else first_dx
             # skip the tangent of a trial that the quadratic rate predicts to be converged
-            likely_done = 10.0 * merit < p.tolerance
+            likely_done = 10.0 * merit < p.tolerance or predicted_converged(
+                [np.sqrt(merit0), *norms], p.tolerance)
             slope = float(dxf @ ev.residual[s.free_dofs])
             trial, trial_ev, reason = self._line_search(x, dx, t, merit, not likely_done, slope)
             if trial is None:
@@ -236,7 +241,7 @@ class NewtonSolver:
                 v <= p.tolerance for v in parts[1:])
             done = done and not np.any(target_c - x[self.con])
             if done:
-                return StepOutcome(True, x, ev, it, norms)
+                return StepOutcome(True, x, ev, it, norms, first_dx=first_dx)
             reference = merit if reference is None else reference
             if not np.isfinite(merit) or merit > DIVERGENCE * max(reference, 1e-300):
                 return StepOutcome(False, x, ev, it, norms, "diverged (residual grew)")
@@ -310,6 +315,7 @@ class NewtonSolver:
         x = np.zeros(s.n)
         t = 0.0
         history = [(0.0, x)]  # the last four converged (load factor, state), for the predictor
+        slope0 = None  # dx/dt at t = 0: the first step's first (linear) correction / its t
         dt_max = 1.0 / p.steps
         dt = dt_max
         dt_min = dt_max / 2**MAX_CUTS
@@ -322,7 +328,7 @@ class NewtonSolver:
                 t_new = min(1.0, t + dt)
                 if 1.0 - t_new < 1e-9:
                     t_new = 1.0
-                x_pred = extrapolate(history, t_new)
+                x_pred = extrapolate(history, t_new, slope0)
                 out = self.step(x_pred, t_new, x)
                 if not out.converged and len(history) > 1:
                     # the extrapolated predictor can be worse than the last state: retry it
@@ -330,6 +336,8 @@ class NewtonSolver:
                     out = self.step(x, t_new)
                 total_iterations += out.iterations
                 if out.converged:
+                    if len(history) == 1 and out.first_dx is not None:
+                        slope0 = out.first_dx / t_new
                     history = [*history[-3:], (t_new, out.x)]
                     x, t = out.x, t_new
                     result = self._step_result(out, t)
@@ -427,11 +435,29 @@ class _Progress:
             self._bar.stop()
 
 
-def extrapolate(history: list[tuple[float, np.ndarray]], t: float) -> np.ndarray:
+def predicted_converged(norms: list[float], tol: float) -> bool:
+    """Whether the next residual norm, from the quadratic rate r_k+1 = C r_k^2 with C fitted
+    to the last two norms, is below tol / 10. A wrong guess costs one tangent evaluation
+    after the trial (the tangent is then assembled at the accepted iterate); a right one saves
+    the tangent at the converged state (5-step cylinder, 1638 DOFs: 15 tangent + 2 residual
+    evaluations -> 13 + 4)."""
+    if len(norms) < 2 or not norms[-2] > 0.0 or not norms[-1] < norms[-2]:
+        return False
+    rate = norms[-1] / norms[-2] ** 2
+    return rate * norms[-1] ** 2 < 0.1 * tol
+
+
+def extrapolate(history: list[tuple[float, np.ndarray]], t: float,
+                slope0: np.ndarray | None = None) -> np.ndarray:
     """Predictor at load factor t: the Lagrange polynomial through the converged states given
     (up to four: cubic; from two: the linear extrapolation used before). On the 5-step
     cylinder (1638 DOFs) linear took 15 Newton iterations, quadratic 13, cubic 12: the first
-    residual of a step fell from ~5e-4 to ~5e-5."""
+    residual of a step fell from ~5e-4 to ~5e-5. With two states, the first at t = 0, and
+    ``slope0`` (dx/dt at t = 0, the linear solution per unit load), the quadratic through both
+    states with that initial slope."""
+    if slope0 is not None and len(history) == 2 and history[0][0] == 0.0:
+        t1, x1 = history[1]
+        return slope0 * t + (x1 - slope0 * t1) * (t / t1) ** 2
     ts = [h[0] for h in history]
     out = np.zeros_like(history[-1][1])
     for i, (ti, xi) in enumerate(history):

@@ -15,7 +15,7 @@ from __future__ import annotations
 import itertools
 import os
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import skfem
@@ -36,6 +36,7 @@ from fea.forms import (
     integrate,
     point_data,
     virtual_contract,
+    work_array,
 )
 from fea.linear_solver import SparsePattern
 from fea.pressure import facet_basis, surface_terms
@@ -70,6 +71,7 @@ class _Chunk:
     pd: PointData
     mp: MaterialFields
     positions: np.ndarray
+    work: dict = field(default_factory=dict)  # scratch arrays reused between iterations
 
 
 @dataclass
@@ -402,9 +404,12 @@ class System:
         r_u = integrate(cell, virtual_contract(cell, P))
         data = None
         if tangent:
-            K_uu = element_stiffness(cell, A.add(*vol_terms))
+            K_uu = element_stiffness(cell, A.add(*vol_terms), ch.work)
             ne = K_uu.shape[0]
-            values.append(K_uu.reshape(ne, -1)[:, self._triu_u] if self.reduced else K_uu)
+            if self.reduced:
+                K_uu = np.take(K_uu.reshape(ne, -1), self._triu_u, axis=1,
+                               out=work_array(ch.work, "K_upper", (ne, self._triu_u.size)))
+            values.append(K_uu)
             if self.mixed:
                 K_up = np.einsum("eqac,eqm->eacm", virtual_contract(cell, dPdp), wpsi)
                 K_up = K_up.reshape(ne, -1, K_up.shape[-1])
@@ -413,7 +418,8 @@ class System:
                     values += [K_up, K_pp.reshape(ne, -1)[:, self._triu_p]]
                 else:
                     values += [K_up, K_up.transpose(0, 2, 1), K_pp]
-            data = self.pattern.partial_data(ch.positions, values, self.data_size)
+            data = self.pattern.partial_data(ch.positions, values, self.data_size,
+                                             work_array(ch.work, "values", ch.positions.shape))
         return _CellTerms(min_det_f, ch.e0 + worst, r_u, r_p, data)
 
     def evaluate(self, x: np.ndarray, load_factor: float, tangent: bool) -> Evaluation:

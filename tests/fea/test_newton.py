@@ -273,3 +273,42 @@ def test_predictor_reproduces_polynomials_of_its_order():
     assert np.allclose(extrapolate([(t, path(t)) for t in ts], 0.8), path(0.8), atol=1e-12)
     line = lambda t: coef[0] + coef[1] * t  # noqa: E731
     assert np.allclose(extrapolate([(0.1, line(0.1)), (0.3, line(0.3))], 0.7), line(0.7))
+    # from the unloaded state (0 at t = 0) with the initial slope: exact for a quadratic
+    quad = lambda t: coef[1] * t + coef[2] * t**2  # noqa: E731
+    got = extrapolate([(0.0, quad(0.0)), (0.2, quad(0.2))], 0.5, slope0=coef[1])
+    assert np.allclose(got, quad(0.5), atol=1e-12)
+
+
+def test_tangent_skip_prediction_follows_the_quadratic_rate():
+    """r_k+1 = C r_k^2: after 1e-1, 1e-3 (C = 0.1) the next is 1e-7, the one after 1e-15."""
+    from fea.newton import predicted_converged
+
+    assert not predicted_converged([1e-1, 1e-3], 1e-8)  # next: 1e-7 > tol / 10
+    assert predicted_converged([1e-3, 1e-7], 1e-8)  # next: 1e-15
+    assert not predicted_converged([1e-3, 9e-4], 1e-8)  # linear rate: no prediction
+    assert not predicted_converged([1e-7], 1e-8)  # one norm: no rate
+
+
+@pytest.mark.parametrize("material", [SOFT, COMPRESSIBLE])
+def test_upper_triangle_assembly_equals_the_full_tangent(material):
+    """The symmetric solver's direct assembly (cells' local upper triangles scattered into the
+    free-free upper CSR) gives the upper triangle of the fully assembled free-free tangent."""
+    from fea.system import System
+
+    cons = [Fixed("x0", (0,)), Fixed("y0", (1,)), Fixed("z0", (2,))]
+    problem = Problem(box_region(2, distort=0.1), {"*": material}, cons)
+    system = System(problem)
+    x = np.zeros(system.n)
+    x[: system.n_u] = 0.01 * np.random.default_rng(3).standard_normal(system.n_u)
+    x[system.dirichlet.dofs] = 0.0
+    if system.mixed:
+        x[system.n_u :] = 1e-3
+    full = system.evaluate(x, 1.0, True).data
+    ff = system.pattern.block(system.free_map, system.free_map, upper=True)
+    expected = ff.matrix(full).toarray()
+    system.reduce_output(ff.target(), ff.select.size)
+    ff.direct = True
+    got = ff.matrix(system.evaluate(x, 1.0, True).data).toarray()
+    assert np.abs(expected).max() > 0.0
+    assert np.allclose(got, expected, rtol=0.0, atol=1e-13 * np.abs(expected).max())
+    assert np.allclose(np.tril(got, -1), 0.0)
