@@ -10,7 +10,11 @@ or ``pasoro fea bench``.
     ``SolidBodyPressure`` on the inner arc, a user Yeoh ``Material`` (its AD backends need
     tensortrax/jax, not installed), bulk modulus K = 1e4 MPa (K/mu = 4.5e5: the compressibility
     error in the stretch is ~1e-7), and PyPardiso as its linear solver where installed (so
-    both codes use the same direct solver; FElupe's default is SciPy's spsolve).
+    both codes use the same direct solver; FElupe's default is SciPy's spsolve). pasoro runs
+    on the mapped polar grid (``mesh.layout = "mapped"``, P2/P1 triangles with all nodes
+    mapped from (r, theta), the triangle analogue of FElupe's mapped quad9 ring), refined by
+    ``mesh.size_mm``; its unstructured gmsh mesh is timed alongside for comparison (not in
+    the ratio). Both codes run 5 equal load steps.
 (b) 3D thick sphere octant on tetra10 at about 45k DOFs: seconds per Newton iteration, share
     of linear solve vs assembly + residual, peak memory (``ru_maxrss``), error vs closed form.
 
@@ -26,6 +30,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import resource
 import sys
 import time
@@ -42,13 +47,14 @@ TARGET_ERROR = 1e-5
 FELUPE_BULK_MPA = 1.0e4
 
 
-def _case(kind: str, size_mm: float, pressure_kpa: float, steps: int):
+def _case(kind: str, size_mm: float, pressure_kpa: float, steps: int,
+          layout: str = "unstructured"):
     from fea.case import parse_case
 
     return parse_case(
         {
             "geometry": {"kind": kind, "inner_radius_mm": A_MM, "outer_radius_mm": B_MM},
-            "mesh": {"size_mm": size_mm, "order": 2},
+            "mesh": {"size_mm": size_mm, "order": 2, "layout": layout},
             "material": {"model": "yeoh", "c10_mpa": C10, "c20_mpa": C20,
                          "incompressible": True},
             "load": {"cavity_pressure_kpa": pressure_kpa, "steps": steps},
@@ -56,17 +62,19 @@ def _case(kind: str, size_mm: float, pressure_kpa: float, steps: int):
     )
 
 
-def pasoro_inflation(kind: str, size_mm: float, pressure_kpa: float, steps: int = 5) -> dict:
+def pasoro_inflation(kind: str, size_mm: float, pressure_kpa: float, steps: int = 5,
+                     layout: str = "unstructured") -> dict:
     """Mesh + solve one built-in inflation case; error of the inner stretch vs closed form."""
     from fea.run import run_case
 
     start = time.perf_counter()
-    result = run_case(_case(kind, size_mm, pressure_kpa, steps), None, progress=False)
+    result = run_case(_case(kind, size_mm, pressure_kpa, steps, layout), None, progress=False)
     wall = time.perf_counter() - start
     err = result["error_vs_closed_form"]
     return {
         "code": "pasoro",
         "size_mm": size_mm,
+        "layout": layout,
         "dofs": int(result["dofs"]),
         "newton_iterations": int(result["newton_iterations_total"]),
         "wall_s": wall,
@@ -330,18 +338,22 @@ def format_table(result: dict) -> str:
     target = result["cylinder"]["target_error"]
     lines = [f"(a) plane-strain thick cylinder, 9.53 kPa, target inner-stretch error <= {target:g}"
              + (" (--quick)" if result.get("quick") else ""),
-             f"{'code':8} {'DOFs':>7} {'iters':>6} {'wall s':>8} {'error':>9}  solver"]
-    for name in ("pasoro", "felupe"):
+             f"{'code':14} {'DOFs':>7} {'iters':>6} {'wall s':>8} {'error':>9}  solver"]
+    for name in ("pasoro", "pasoro_unstructured", "felupe"):
         pick = result["cylinder"].get(name)
         if pick:
-            lines.append(f"{name:8} {pick['dofs']:7d} {pick['newton_iterations']:6d} "
+            label = {"pasoro": "pasoro mapped", "pasoro_unstructured": "pasoro gmsh"}.get(
+                name, name)
+            lines.append(f"{label:14} {pick['dofs']:7d} {pick['newton_iterations']:6d} "
                          f"{pick['wall_s']:8.2f} {pick['error']:9.2e}  {pick['linear_solver']}")
     cyl = result["cylinder"]
     ratio = cyl.get("wall_ratio_pasoro_over_felupe")
     if ratio is not None:
         lines.append(f"ratio pasoro/FElupe wall time: {ratio:.3f} (fastest of interleaved "
                      f"runs; medians: {cyl['wall_ratio_median']:.3f}); solve only (no "
-                     f"meshing): {cyl['solve_ratio_pasoro_over_felupe']:.3f}")
+                     f"meshing): {cyl['solve_ratio_pasoro_over_felupe']:.3f}; gmsh mesh "
+                     f"median ratio {cyl['unstructured_wall_ratio_median']:.3f}; load average "
+                     f"{cyl['load_average']}")
     else:
         lines.append(f"FElupe: {result['cylinder'].get('felupe_skipped')}")
     for study in result.get("convergence", {}).values():
@@ -367,6 +379,8 @@ def run_benchmark(quick: bool = False, progress: bool = True) -> dict:
             print(f"bench: {msg}", file=sys.stderr, flush=True)
 
     sizes = [1.0, 0.8] if quick else [1.0, 0.8, 0.7, 0.6, 0.5, 0.4]
+    # mapped polar grids (n_radial x n_theta): 2 x 5, 3 x 6, 4 x 8, 4 x 10, 5 x 12
+    mapped_sizes = [2.5, 2.0] if quick else [2.5, 2.0, 1.6, 1.25, 1.0]
     felupe_levels = [(2, 4), (3, 6)] if quick else [(2, 4), (3, 6), (4, 8), (5, 10), (6, 12),
                                                     (8, 16), (10, 20)]
     target = 1e-3 if quick else TARGET_ERROR
@@ -374,12 +388,21 @@ def run_benchmark(quick: bool = False, progress: bool = True) -> dict:
     say("warm-up (imports)")
     pasoro_inflation("thick_cylinder", 2.0, CYLINDER_PRESSURE_KPA)
     cylinder: dict[str, Any] = {"target_error": target, "pressure_kpa": CYLINDER_PRESSURE_KPA}
+    def strip(rs: list[dict]) -> list[dict]:
+        return [{k: v for k, v in r.items() if k != "timings"} for r in rs]
+
     runs = refine_until(
+        lambda s: pasoro_inflation("thick_cylinder", s, CYLINDER_PRESSURE_KPA, layout="mapped"),
+        mapped_sizes, target, say,
+    )
+    cylinder["pasoro_runs"] = strip(runs)
+    cylinder["pasoro"] = cylinder["pasoro_runs"][-1]
+    # the unstructured gmsh mesh for comparison (not in the ratio)
+    cylinder["pasoro_unstructured_runs"] = strip(refine_until(
         lambda s: pasoro_inflation("thick_cylinder", s, CYLINDER_PRESSURE_KPA), sizes, target,
         say,
-    )
-    cylinder["pasoro_runs"] = [{k: v for k, v in r.items() if k != "timings"} for r in runs]
-    cylinder["pasoro"] = cylinder["pasoro_runs"][-1]
+    ))
+    cylinder["pasoro_unstructured"] = cylinder["pasoro_unstructured_runs"][-1]
     reason = felupe_available()
     if reason is None:
         felupe_cylinder(2, 4)
@@ -387,9 +410,13 @@ def run_benchmark(quick: bool = False, progress: bool = True) -> dict:
         cylinder["felupe_runs"] = fruns
         cylinder["felupe"] = fruns[-1]
         size, level = cylinder["pasoro"]["size_mm"], fruns[-1]["level"]
+        size_u = cylinder["pasoro_unstructured"]["size_mm"]
         say(f"timing the picks interleaved, {repeats} times each")
         times = interleaved_wall_times(
-            {"pasoro": lambda: pasoro_inflation("thick_cylinder", size, CYLINDER_PRESSURE_KPA),
+            {"pasoro": lambda: pasoro_inflation("thick_cylinder", size, CYLINDER_PRESSURE_KPA,
+                                                layout="mapped"),
+             "pasoro_unstructured": lambda: pasoro_inflation("thick_cylinder", size_u,
+                                                             CYLINDER_PRESSURE_KPA),
              "felupe": lambda: felupe_cylinder(*level),
              "felupe_1_thread": lambda: felupe_cylinder(*level, threads=1)},
             repeats,
@@ -399,8 +426,10 @@ def run_benchmark(quick: bool = False, progress: bool = True) -> dict:
         peer = min(("felupe", "felupe_1_thread"), key=lambda k: times[k]["median_s"])
         cylinder["felupe_setting"] = ("MKL default threads" if peer == "felupe"
                                       else "MKL 1 thread")
-        for name in ("pasoro", "felupe"):
-            cylinder[name]["wall_s"] = times[name if name == "pasoro" else peer]["min_s"]
+        for name in ("pasoro", "pasoro_unstructured", "felupe"):
+            cylinder[name]["wall_s"] = times[name if name != "felupe" else peer]["min_s"]
+            cylinder[name]["wall_median_s"] = times[name if name != "felupe" else peer][
+                "median_s"]
         cylinder["felupe"]["linear_solver"] += f" ({cylinder['felupe_setting']})"
         cylinder["wall_ratio_pasoro_over_felupe"] = (
             times["pasoro"]["min_s"] / times[peer]["min_s"]
@@ -409,6 +438,9 @@ def run_benchmark(quick: bool = False, progress: bool = True) -> dict:
         cylinder["solve_ratio_pasoro_over_felupe"] = (
             times["pasoro"]["solve_min_s"] / times[peer]["solve_min_s"]
         )
+        cylinder["unstructured_wall_ratio_median"] = (
+            times["pasoro_unstructured"]["median_s"] / times[peer]["median_s"])
+        cylinder["load_average"] = list(os.getloadavg()) if hasattr(os, "getloadavg") else None
         cylinder["wall_ratio_vs_each_setting"] = {
             k: times["pasoro"]["median_s"] / times[k]["median_s"]
             for k in ("felupe", "felupe_1_thread")}

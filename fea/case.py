@@ -9,6 +9,7 @@ A case file alone defines a run (units at this edge: mm, kPa, degrees)::
     [mesh]              # built-in geometries only
     size_mm = 1.0
     order = 2
+    layout = "unstructured"  # or "mapped" (thick_cylinder: structured polar grid)
     [material]          # model = "yeoh" (c10_mpa, c20_mpa, c30_mpa) | "linear_elastic",
     model = "yeoh"      # or name = "<library entry>"; incompressible = true or bulk_modulus_mpa
     c10_mpa = 0.011
@@ -104,6 +105,7 @@ class GeometrySpec(_Strict):
 class MeshSpec(_Strict):
     size_mm: Annotated[float, Field(gt=0, allow_inf_nan=False)]
     order: Literal[1, 2] = 2
+    layout: Literal["unstructured", "mapped"] = "unstructured"  # mapped: thick_cylinder only
 
 
 class MaterialSpec(_Strict):
@@ -262,6 +264,9 @@ class Case(_Strict):
                     "a plane-strain (2-length) block allows only 'pure_shear' (lambda_z = 1)",
                     "load",
                 )
+        if self.mesh is not None and self.mesh.layout == "mapped" and kind != "thick_cylinder":
+            raise _KeyError("layout", self.mesh.layout, "only for geometry.kind = "
+                            "'thick_cylinder'", "mesh")
         if self.mesh is not None and kind != "block":
             wall = self.geometry.outer_radius_mm - self.geometry.inner_radius_mm
             if self.mesh.size_mm > wall:

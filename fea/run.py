@@ -34,7 +34,8 @@ def build_region(case: Case, mesh_path: str | Path | None = None) -> Region:
     g = case.geometry
     if g.kind == "mesh":
         return read_msh(case.mesh_file, analysis=g.analysis)
-    params: dict[str, Any] = {"size_mm": case.mesh.size_mm, "order": case.mesh.order}
+    params: dict[str, Any] = {"size_mm": case.mesh.size_mm, "order": case.mesh.order,
+                              "layout": case.mesh.layout}
     if g.kind == "block":
         params["lengths_mm"] = case.block_lengths_mm
     else:

@@ -71,6 +71,9 @@ def _error(data: dict) -> str:
         (lambda d: d["mesh"].update(order=3), "mesh.order = 3 is not allowed"),
         (lambda d: d["mesh"].update(size_mm=7.0), "mesh.size_mm = 7.0 is not allowed"),
         (lambda d: d["mesh"].update(size_mm=0), "mesh.size_mm = 0 is not allowed: must be > 0"),
+        (lambda d: d["mesh"].update(layout="polar"), "mesh.layout = 'polar' is not allowed"),
+        (lambda d: d["geometry"].update(kind="thick_sphere") or d["mesh"].update(
+            layout="mapped"), "mesh.layout = 'mapped' is not allowed: only for geometry.kind"),
         (lambda d: d["geometry"].update(outer_radius_mm=4.0),
          "geometry.outer_radius_mm = 4.0 is not allowed"),
         (lambda d: d["geometry"].update(kind="torus"), "geometry.kind = 'torus' is not allowed"),

@@ -119,3 +119,45 @@ def test_block_case_homogeneous_nominal_stress(lengths, mode):
     exact_kpa = 2 * (lam - lam**-m) * (c10 + 2 * c20 * (i1 - 3)) * 1000
     assert result["steps"][-1]["nominal_stress_kpa"] == pytest.approx(exact_kpa, rel=1e-6)
     assert result["error_vs_closed_form"]["rel_error"] < 1e-6
+
+
+def test_mapped_quarter_ring_tags_measure_and_file_round_trip(tmp_path):
+    from fea.geometries import mapped_ring_divisions
+    from fea.mesh_io import read_msh
+
+    params = {"inner_radius_mm": 5.0, "outer_radius_mm": 10.0, "size_mm": 2.0}
+    n_r, n_t = mapped_ring_divisions(5.0, 10.0, 2.0)
+    assert (n_r, n_t) == (3, 6)  # ceil(5 / 2), ceil(pi/4 * 15 / 2)
+    path = tmp_path / "ring.msh"
+    region = build_region("thick_cylinder", path=path, layout="mapped", **params)
+    m = region.mesh
+    assert isinstance(m, skfem.MeshTri2) and m.t.shape[1] == 2 * n_r * n_t
+    assert set(region.boundaries) == {"inner", "outer", "x0", "y0"}
+    assert {k: len(v) for k, v in region.boundaries.items()} == {
+        "inner": n_t, "outer": n_t, "x0": n_r, "y0": n_r}
+    # every node (mid-edge ones too) lies on its radius: the arcs are exact at the nodes
+    radius = np.linalg.norm(m.doflocs, axis=0)
+    assert radius.min() == pytest.approx(5.0, rel=1e-14)
+    assert radius.max() == pytest.approx(10.0, rel=1e-14)
+    inner_nodes = skfem.Basis(m, skfem.ElementTriP2()).get_dofs(
+        region.boundaries["inner"]).flatten()
+    assert inner_nodes.size == 2 * n_t + 1
+    assert np.allclose(radius[inner_nodes], 5.0, rtol=1e-14)
+    # quadratic arcs through 13 points: the area of the ring to ~1e-5 (not exact: polynomials)
+    assert _measure(region) == pytest.approx(np.pi * (100 - 25) / 4, rel=1e-4)
+    assert (skfem.CellBasis(m, skfem.ElementTriP2()).dx > 0).all()  # counter-clockwise cells
+    again = read_msh(path)
+    assert np.allclose(np.sort(again.mesh.doflocs[0]), np.sort(m.doflocs[0]), atol=1e-12)
+    assert {k: len(v) for k, v in again.boundaries.items()} == {
+        k: len(v) for k, v in region.boundaries.items()}
+    linear = build_region("thick_cylinder", layout="mapped", order=1, **params)
+    assert isinstance(linear.mesh, skfem.MeshTri1) and linear.mesh.p.shape[1] == 4 * 7
+
+
+def test_mapped_layout_only_for_the_cylinder():
+    with pytest.raises(ValueError, match=r"mesh\.layout = 'mapped' is not allowed"):
+        build_region("thick_sphere", layout="mapped", inner_radius_mm=5.0,
+                     outer_radius_mm=10.0, size_mm=2.0)
+    with pytest.raises(ValueError, match=r"mesh\.layout = 'polar' is not allowed"):
+        build_region("thick_cylinder", layout="polar", inner_radius_mm=5.0,
+                     outer_radius_mm=10.0, size_mm=2.0)

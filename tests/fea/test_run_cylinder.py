@@ -96,3 +96,21 @@ def test_cavity_area_equals_the_area_under_the_deformed_quadratic_arc():
     x = (X + u[nodes].T)[:, order].T
     assert cavity_area_quadratic_arc(x) == pytest.approx(step.cavity_volumes_mm3["inner"],
                                                          rel=1e-10)
+
+
+def test_mapped_polar_grid_against_closed_form():
+    # the structured (r, theta) grid with mapped mid-edge nodes (the benchmark's mesh): 3 x 6
+    # cells (210 DOFs) reach 1e-5 of the closed-form stretch, and radial refinement helps
+    base = tomllib.loads(EXAMPLE.read_text())
+    errors, dofs = [], []
+    for size in (2.5, 2.0, 1.6):  # 2 x 5, 3 x 6, 4 x 8 cells
+        data = copy.deepcopy(base)
+        data["mesh"].update(size_mm=size, layout="mapped")
+        data["load"]["steps"] = 5
+        r = run_case(parse_case(data), None, progress=False)
+        assert r["converged"], r["message"]
+        errors.append(r["error_vs_closed_form"]["abs_error"])
+        dofs.append(r["dofs"])
+    assert dofs == [128, 210, 351]
+    assert errors[0] > errors[1] > errors[2]
+    assert errors[1] < 1e-5 and errors[2] < 5e-6
