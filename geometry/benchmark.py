@@ -59,14 +59,14 @@ def _mesh_fae_once(algorithm3d: int, size_mm: float, out: Path | None) -> dict[s
 
 def mesh_benchmark(size_mm: float | None = None, peer: bool = True) -> dict[str, Any]:
     """Time the default FAE tetra10 mesh (HXT) and, as the peer, gmsh's Delaunay."""
-    from geometry.mesh import DEFAULT_SIZE_MM
+    from geometry import mesh
 
-    size = DEFAULT_SIZE_MM if size_mm is None else size_mm
+    size = mesh.DEFAULT_SIZE_MM if size_mm is None else size_mm
     with tempfile.TemporaryDirectory() as tmp:
         ours = _mesh_fae_once(10, size, Path(tmp) / "fae.msh")
     result: dict[str, Any] = {
         "problem": f"default FAE (3 FAUs, coil, channels), tetra10, size {size} mm, "
-        "thin walls t/2",
+        f"thin walls t/2, {mesh.WIRE_ELEMENTS} elements around the coil wire",
         "hxt": ours,
         "budget_s": 60.0,
         "within_budget": ours["total_s"] <= 60.0,

@@ -29,6 +29,10 @@ def _build(args: argparse.Namespace) -> dict[str, Any]:
         raise ValueError(
             f"--thin-elements = {args.thin_elements} is not allowed: integer in [1, 6]"
         )
+    if not 3 <= args.wire_elements <= 24:
+        raise ValueError(
+            f"--wire-elements = {args.wire_elements} is not allowed: integer in [3, 24]"
+        )
     params = _parameters(args.config)  # validates before any CAD work
     whats = ["fau", "fae", "robot"] if args.what == "all" else [args.what]
     out = Path(args.out)
@@ -36,7 +40,8 @@ def _build(args: argparse.Namespace) -> dict[str, Any]:
     for w in whats:
         target = out / w if len(whats) > 1 else out
         results[w] = build_outputs(params, w, target, args.size_mm, args.thin_elements,
-                                   preview=not args.no_preview)
+                                   preview=not args.no_preview,
+                                   wire_elements=args.wire_elements)
     if len(whats) == 1:
         return results[whats[0]]
     first = results[whats[0]]
@@ -75,7 +80,11 @@ def register(group: argparse._SubParsersAction, common: argparse.ArgumentParser)
                    help="global element size in mm (default 2.5, allowed 0.05..50)")
     p.add_argument("--thin-elements", type=int, default=2, metavar="N",
                    help="quadratic elements through the thin expansion wall (default 2)")
-    p.add_argument("--no-preview", action="store_true", help="skip the PNG preview")
+    p.add_argument("--wire-elements", type=int, default=12, metavar="N",
+                   help="elements around the coil wire (default 12: meshed coil ~3.5 %% under "
+                   "the CAD volume; 5: -20 %%, 2.5x fewer elements)")
+    p.add_argument("--no-preview", action="store_true",
+                   help="skip the PNG preview (<what>.png)")
     p.set_defaults(handler=_build)
     b = group.add_parser(
         "bench",

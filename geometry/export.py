@@ -81,6 +81,7 @@ def build_outputs(
     size_mm: float | None = None,
     thin_elements: int = 2,
     preview: bool = True,
+    wire_elements: int | None = None,
 ) -> dict[str, Any]:
     """Build one of ``fau`` / ``fae`` / ``robot``: solids, STL, tetra10 mesh, (FAU/FAE) the
     axisymmetric triangle6 mesh, and a PNG preview, all in ``out_dir``; return the report.
@@ -98,15 +99,17 @@ def build_outputs(
     out.mkdir(parents=True, exist_ok=True)
     fau = params.fae.fau
     fae = FAEParameters(fau=fau, layers=1) if what == "fau" else params.fae
-    with _Stages(what, 5 if what != "robot" else 4) as stage:
-        result = _build(params, what, out, fae, size, thin_elements, preview, stage)
+    with Stages(f"geometry build {what}", 5 if what != "robot" else 4, "CAD") as stage:
+        wire = mesh.WIRE_ELEMENTS if wire_elements is None else wire_elements
+        result = _build(params, what, out, fae, size, (thin_elements, wire), preview, stage)
     return result
 
 
-class _Stages:
-    """A rich progress bar on stderr, one step per build stage (CAD, mesh, STL, ...)."""
+class Stages:
+    """A rich progress bar on stderr, one step per stage (CAD, mesh, STL, ...); calling it
+    finishes the current stage and names the next. Shared by ``build`` and ``mold``."""
 
-    def __init__(self, what: str, total: int) -> None:
+    def __init__(self, label: str, total: int, first: str) -> None:
         from rich.console import Console
         from rich.progress import (
             BarColumn,
@@ -117,13 +120,13 @@ class _Stages:
         )
 
         self.progress = Progress(
-            TextColumn(f"geometry build {what}: {{task.description}}"), BarColumn(),
+            TextColumn(f"{label}: {{task.description}}"), BarColumn(),
             MofNCompleteColumn(), TimeElapsedColumn(), console=Console(stderr=True),
             transient=True,
         )
-        self.task = self.progress.add_task("CAD", total=total)
+        self.task = self.progress.add_task(first, total=total)
 
-    def __enter__(self) -> _Stages:
+    def __enter__(self) -> Stages:
         self.progress.start()
         return self
 
@@ -133,10 +136,18 @@ class _Stages:
     def __call__(self, next_description: str) -> None:
         self.progress.update(self.task, advance=1, description=next_description)
 
+    def add(self, steps: int) -> None:
+        """Add ``steps`` to the total (stages whose count is known only later)."""
+        total = self.progress.tasks[0].total or 0
+        self.progress.update(self.task, total=total + steps)
 
-def _build(params: Any, what: str, out: Path, fae: Any, size: float, thin_elements: int,
-           preview: bool, stage: _Stages) -> dict[str, Any]:
+
+def _build(params: Any, what: str, out: Path, fae: Any, size: float,
+           resolution: tuple[int, int], preview: bool, stage: Stages) -> dict[str, Any]:
+    """``resolution``: (elements through the thin walls, elements around the wire)."""
     from geometry import mesh, profile, solids
+
+    thin_elements, wire_elements = resolution
 
     fau = params.fae.fau
     with solids.gmsh_session():
@@ -156,7 +167,7 @@ def _build(params: Any, what: str, out: Path, fae: Any, size: float, thin_elemen
             },
         }
         stage("tetra10 mesh")
-        thin = mesh.apply_mesh_size(built, size, thin_elements)
+        thin = mesh.apply_mesh_size(built, size, thin_elements, wire_elements=wire_elements)
         report = mesh.generate(built, 3, out / f"{what}.msh")
         stage("STL")
         parts = export_stl(built, out, what)
@@ -189,6 +200,7 @@ def _build(params: Any, what: str, out: Path, fae: Any, size: float, thin_elemen
         "silicone_volume_mm3": cad["silicone_volume_mm3"],
         "silicone_volume_pappus_mm3": pappus,
         "coil_volume_mm3": cad["coil_volume_mm3"],
+        "meshed_coil_volume_mm3": report.volumes_mm3.get("coil"),
         "cavity_volume_mm3": profile.cavity_volume_mm3(fau),
         "cavity_volumes_mm3": built_info["cavity_volumes_mm3"],
         "cavity_areas_mm2": cad["cavity_areas_mm2"],
@@ -199,7 +211,8 @@ def _build(params: Any, what: str, out: Path, fae: Any, size: float, thin_elemen
         / profile.ring_connection_area_mm2(fau),
         "plane_connections": interfaces,
         "channel_overlap_mm3": built_info["channel_overlap_mm3"],
-        "mesh": {**report.as_dict(), "size_mm": size, "thin_wall_size_mm": thin},
+        "mesh": {**report.as_dict(), "size_mm": size, "thin_wall_size_mm": thin,
+                 "wire_elements": wire_elements},
         "axisymmetric_mesh": axisym,
         "parts": parts,
     }

@@ -4,8 +4,9 @@
   that at least ``thin_elements`` quadratic elements span the membrane thickness
   (element size <= thickness / thin_elements), and curvature-based sizing that resolves
   the coil wire.
-* :func:`generate`: mesh, elevate to order 2 (mid-edge nodes on the CAD), and report counts
-  and the minimum scaled Jacobian (gmsh ``minSJ``).
+* :func:`generate`: mesh, elevate to order 2 (straight-sided), and report counts, meshed
+  volumes per group and the minimum scaled Jacobian of the straight elements
+  (:func:`scaled_jacobian`).
 * :func:`build_axisymmetric_model`: the (r, z) profile of a FAU or FAE as a 2D gmsh model
   with physical curves ``cavity_L{j}``, ``base``, ``top``, ``axis`` and surfaces
   ``silicone``, ``coil`` (the coil sections as closed rings: an approximation of the helix).
@@ -37,9 +38,13 @@ TET10, TRI6, TET4, TRI3 = 11, 9, 4, 2
 class MeshReport:
     """Counts and quality of the generated volume mesh.
 
-    ``min_scaled_jacobian`` is gmsh's ``minSJ`` over the quadratic elements (1 for valid
-    straight-sided elements, < 0 for inverted ones); ``min_sicn`` is gmsh's signed
-    inverse condition number of the element shape (0 degenerate .. 1 regular).
+    ``min_scaled_jacobian`` is the smallest scaled Jacobian of the straight (corner) simplex
+    of any element, :func:`scaled_jacobian` (1 regular, 1/sqrt(2) a right-corner tetra, 0
+    flat, < 0 inverted). gmsh's own ``minSJ`` (min/max of the Jacobian determinant inside the
+    element) is 1 for every straight-sided quadratic element, so it says nothing here.
+    ``min_sicn`` is gmsh's signed inverse condition number (0 degenerate .. 1 regular).
+    ``volumes_mm3`` is the meshed volume (3D; 2D: area in mm^2) of every physical group of
+    the mesh's dimension, e.g. the coil's, which the linear facets make smaller than the CAD.
     """
 
     path: str
@@ -49,9 +54,30 @@ class MeshReport:
     min_scaled_jacobian: float
     min_sicn: float
     groups: dict[str, int]
+    volumes_mm3: dict[str, float]
 
     def as_dict(self) -> dict[str, Any]:
         return dict(self.__dict__)
+
+
+def scaled_jacobian(corners: np.ndarray) -> np.ndarray:
+    """Scaled Jacobian of straight simplices: ``(k, 4, 3)`` tetra or ``(k, 3, 2)`` triangle
+    corners -> ``(k,)``.
+
+    Tetra (Verdict's definition): ``sqrt(2) det[x1-x0, x2-x0, x3-x0] / max_i(l_a l_b l_c)``,
+    the maximum over the corners i of the product of the three edge lengths at i. Triangle:
+    ``(2/sqrt(3)) 2A / max_i(l_a l_b)``. 1 for the regular simplex, 0 flat, < 0 inverted.
+    """
+    x = np.asarray(corners, dtype=float)
+    nc = x.shape[1]
+    edge = {(i, j): np.linalg.norm(x[:, j] - x[:, i], axis=1)
+            for i in range(nc) for j in range(i + 1, nc)}
+    length = lambda i, j: edge[(min(i, j), max(i, j))]  # noqa: E731
+    products = [np.prod([length(i, j) for j in range(nc) if j != i], axis=0) for i in range(nc)]
+    d = x[:, 1:] - x[:, :1]  # (k, dim, dim) edge vectors from corner 0
+    det = np.linalg.det(d)
+    scale = math.sqrt(2.0) if nc == 4 else 2.0 / math.sqrt(3.0)
+    return scale * det / np.max(products, axis=0)
 
 
 def _check_size(size_mm: float) -> float:
@@ -63,19 +89,25 @@ def _check_size(size_mm: float) -> float:
 
 
 #: Default global element size (mm) and elements around the coil wire's circumference.
+#: 12 keeps the faceted (inscribed) wire within ~3.5 % of the CAD coil volume (5 lost 20 %);
+#: it costs 2.5x the FAE's elements (README has the measurements).
 DEFAULT_SIZE_MM = 2.5
-WIRE_ELEMENTS = 5
+WIRE_ELEMENTS = 12
 AXISYM_WIRE_ELEMENTS = 8
 
 
 def apply_mesh_size(
-    built: BuiltModel, size_mm: float = DEFAULT_SIZE_MM, thin_elements: int = 2, dim: int = 3
+    built: BuiltModel,
+    size_mm: float = DEFAULT_SIZE_MM,
+    thin_elements: int = 2,
+    dim: int = 3,
+    wire_elements: int = WIRE_ELEMENTS,
 ) -> float:
     """Set global and thin-wall mesh sizes; return the size used in the thin walls (mm).
 
     Thin walls (the expansion zones' boxes) get ``thickness / thin_elements``; curved faces
-    get ``WIRE_ELEMENTS`` elements per full circle (resolves the coil wire, no effect on the
-    large radii at the default size).
+    get ``wire_elements`` elements per full circle (resolves the coil wire and the channel
+    bores, no effect on the large radii at the default size).
     """
     import gmsh
 
@@ -100,9 +132,10 @@ def apply_mesh_size(
         fld.setNumbers(m, "FieldsList", boxes)
         fld.setAsBackgroundMesh(m)
     gmsh.option.setNumber("Mesh.MeshSizeMax", size)
-    gmsh.option.setNumber("Mesh.MeshSizeMin", min(thin, built.wire_diameter_mm / 2) / 2)
+    wire_size = math.pi * built.wire_diameter_mm / wire_elements
+    gmsh.option.setNumber("Mesh.MeshSizeMin", min(thin, built.wire_diameter_mm / 2, wire_size) / 2)
     if dim == 3:
-        gmsh.option.setNumber("Mesh.MeshSizeFromCurvature", WIRE_ELEMENTS)
+        gmsh.option.setNumber("Mesh.MeshSizeFromCurvature", wire_elements)
         gmsh.option.setNumber("Mesh.MeshSizeFromPoints", 0)
     else:
         # 2D: curvature sizing made gmsh's 1D meshing of this geo model take ~120 s (measured);
@@ -126,23 +159,35 @@ def generate(built: BuiltModel, dim: int = 3, path: str | Path | None = None) ->
     gmsh.option.setNumber("Mesh.SecondOrderLinear", 1)
     gmsh.model.mesh.generate(dim)
     etype = TET10 if dim == 3 else TRI6
+    nc = dim + 1  # corner nodes come first in gmsh's node order
+    node_tags, coords, _ = gmsh.model.mesh.getNodes()
+    where = np.full(int(node_tags.max()) + 1, -1, dtype=np.int64)
+    where[node_tags.astype(np.int64)] = np.arange(len(node_tags))
+    xyz = coords.reshape(-1, 3)[:, :dim]
     tags: list[int] = []
+    sj: list[np.ndarray] = []
     groups: dict[str, int] = {}
+    volumes: dict[str, float] = {}
     for d, ptag in gmsh.model.getPhysicalGroups():
         name = gmsh.model.getPhysicalName(d, ptag)
-        count = 0
+        count, volume = 0, 0.0
         for ent in gmsh.model.getEntitiesForPhysicalGroup(d, ptag):
-            types, etags, _ = gmsh.model.mesh.getElements(d, ent)
-            for t, e in zip(types, etags, strict=True):
+            types, etags, enodes = gmsh.model.mesh.getElements(d, ent)
+            for t, e, nodes in zip(types, etags, enodes, strict=True):
                 count += len(e)
                 if d == dim and t == etype:
                     tags += [int(x) for x in e]
+                    npe = len(nodes) // len(e)
+                    corner = xyz[where[np.asarray(nodes, dtype=np.int64).reshape(-1, npe)[:, :nc]]]
+                    sj.append(scaled_jacobian(corner))
+                    det = np.linalg.det(corner[:, 1:] - corner[:, :1])
+                    volume += float(np.sum(np.abs(det))) / math.factorial(dim)
         groups[name] = count
+        if d == dim:
+            volumes[name] = volume
     if not tags:
         raise RuntimeError("mesh generation produced no volume elements")
-    q = gmsh.model.mesh.getElementQualities(tags, "minSJ")
     sicn = gmsh.model.mesh.getElementQualities(tags, "minSICN")
-    node_tags, _, _ = gmsh.model.mesh.getNodes()
     out = ""
     if path is not None:
         gmsh.option.setNumber("Mesh.MshFileVersion", 4.1)
@@ -155,9 +200,10 @@ def generate(built: BuiltModel, dim: int = 3, path: str | Path | None = None) ->
         nodes=len(node_tags),
         elements=len(tags),
         element_type="tetra10" if dim == 3 else "triangle6",
-        min_scaled_jacobian=float(np.min(q)),
+        min_scaled_jacobian=float(np.min(np.concatenate(sj))),
         min_sicn=float(np.min(sicn)),
         groups=groups,
+        volumes_mm3=volumes,
     )
 
 

@@ -35,34 +35,46 @@ _FLAGS = (
 )
 
 
+def _flag(name: str) -> str:
+    """The command-line flag of a settings field (``clearance_mm`` -> ``--clearance-mm``)."""
+    return "--" + name.replace("_", "-")
+
+
 def handle_mold(args: argparse.Namespace) -> dict:
     """Build, check and export the mold set; return the JSON report."""
-    from dataclasses import replace
-
     from geometry.mold import WHAT
     from geometry.mold.settings import MoldSettings
 
     if args.what not in WHAT:
         raise ValueError(f"--what = {args.what!r} is not allowed: one of {', '.join(WHAT)}")
     params, table = _read_config(args.config)
-    settings = MoldSettings.from_mapping(table)
     overrides = {
         name: getattr(args, name) for name, _, _ in _FLAGS if getattr(args, name) is not None
     }
-    settings = replace(settings, **overrides).validate()
+    # one validation of file + flags: errors name the flag where the value came from one
+    settings = MoldSettings.from_mapping(
+        {**table, **overrides}, labels={name: _flag(name) for name in overrides}
+    )
     out = Path(args.out)
     if out.exists() and not out.is_dir():
         raise ValueError(f"--out = {str(out)!r} is not allowed: exists and is not a directory")
 
+    from geometry.export import Stages
     from geometry.mold import build_for, export_mold_set, render_exploded
 
-    mold_set = build_for(params, args.what, settings)
     prefix = f"{args.what}_"
-    parts = export_mold_set(mold_set, out, settings, prefix=prefix)
-    files = [p["path"] for p in parts]
-    if not args.no_png:
-        png = render_exploded(mold_set, out / f"{prefix}exploded.png")
-        files.append(str(png))
+    # steps: build, then export + checks per part (known after the build), then the PNG
+    with Stages(f"geometry mold {args.what}", 1 + (0 if args.no_png else 1), "build") as stage:
+        mold_set = build_for(params, args.what, settings)
+        stage.add(2 * len(mold_set.parts))
+        stage("export")
+        parts = export_mold_set(mold_set, out, settings, prefix=prefix, on_step=stage)
+        files = [p["path"] for p in parts]
+        if not args.no_png:
+            stage.progress.update(stage.task, description="PNG")
+            png = render_exploded(mold_set, out / f"{prefix}exploded.png")
+            files.append(str(png))
+            stage("done")
     volume = mold_set.volume.as_dict()
     warnings = list(mold_set.warnings)
     for p in parts:
@@ -112,6 +124,6 @@ def register_mold(group: argparse._SubParsersAction, common: argparse.ArgumentPa
     p.add_argument("--out", required=True, metavar="DIR", help="output directory")
     p.add_argument("--what", default="fau", help="fau | fae | robot (default fau)")
     for name, kind, text in _FLAGS:
-        p.add_argument("--" + name.replace("_", "-"), dest=name, type=kind, default=None, help=text)
+        p.add_argument(_flag(name), dest=name, type=kind, default=None, help=text)
     p.add_argument("--no-png", action="store_true", help="skip the exploded-assembly PNG")
     p.set_defaults(handler=handle_mold)

@@ -274,6 +274,21 @@ class FAEParameters:
                 f"floor; need channel_radius_mm + channel_diameter_mm/2 <= "
                 f"{R - f.fold_wall_width_mm:g}",
             )
+            # The outer fold valleys reach in to R - fold depth; the channel passing them
+            # (inside its rib) needs castable silicone between it and that valley.
+            valley = R - f.fold_depth_mm
+            reach = rch + dch / 2 + m
+            r_max = valley - dch / 2 - m
+            other = f" or channel_radius_mm <= {r_max:g}" if r_max >= lo else ""
+            _need(
+                reach <= valley + 1e-9,
+                f"channel_radius_mm = {rch:g}, channel_diameter_mm = {dch:g}, fold_depth_mm = "
+                f"{f.fold_depth_mm:g} (outer_diameter_mm = {f.outer_diameter_mm:g}) are not "
+                f"allowed: need channel_radius_mm + channel_diameter_mm/2 + min_wall_mm <= "
+                f"outer_radius_mm - fold_depth_mm ({reach:g} > {valley:g}) so castable "
+                f"silicone stays between the channel and the outer fold valley; allowed "
+                f"fold_depth_mm <= {R - reach:g}{other}",
+            )
         if self.rib_width_mm is None:
             object.__setattr__(self, "rib_width_mm", dch + 2 * m)
         wr = _positive("rib_width_mm", self.rib_width_mm)
@@ -403,10 +418,13 @@ def parameters_from_dict(data: dict[str, Any]) -> RobotGeometryParameters:
     Sections: ``[fau]`` (FAUParameters fields), ``[fae]`` (FAEParameters fields except
     ``fau``), ``[robot]`` (``radius_mm`` and optionally the model's ``fae_rest_length_mm``,
     ``faus_per_fae``, ``fae_diameter_mm``, which default to the values implied by the
-    FAE), ``[platform]`` (``thickness_mm``, ``diameter_mm``). Unknown sections and keys are
-    errors naming the key and the allowed keys.
+    FAE), ``[platform]`` (``thickness_mm``, ``diameter_mm``), ``[mold]`` (the
+    ``pasoro geometry mold`` settings, validated here by
+    :meth:`geometry.mold.settings.MoldSettings.from_mapping` so one file serves both
+    commands, and otherwise ignored). Unknown sections and keys are errors naming the key and
+    the allowed keys.
     """
-    sections = ("fau", "fae", "robot", "platform")
+    sections = ("fau", "fae", "robot", "platform", "mold")
     for key in data:
         if key not in sections:
             raise ValueError(
@@ -417,6 +435,12 @@ def parameters_from_dict(data: dict[str, Any]) -> RobotGeometryParameters:
     fae_kw = _check_keys("fae", data.get("fae", {}), _allowed(FAEParameters))
     rob_kw = _check_keys("robot", data.get("robot", {}), list(_ROBOT_KEYS))
     plat_kw = _check_keys("platform", data.get("platform", {}), ["thickness_mm", "diameter_mm"])
+    if "mold" in data:
+        from geometry.mold.settings import MoldSettings  # here: settings need printability
+
+        mold = data["mold"]
+        _need(isinstance(mold, dict), "[mold] is not allowed as a value: must be a table")
+        MoldSettings.from_mapping(dict(mold))  # unknown keys and bad values name the key
     if "channel_angles_deg" in fae_kw and isinstance(fae_kw["channel_angles_deg"], list):
         fae_kw["channel_angles_deg"] = tuple(fae_kw["channel_angles_deg"])
     fau = FAUParameters(**fau_kw)

@@ -118,8 +118,11 @@ def build_outer_mold(cast: CastModel, settings: MoldSettings) -> OuterMold:
     seats = seats - cast.coil_solid
     upper = upper + (seats ^ box((-hx, -hy, z0), (hx, hy, zt)))
 
-    inside = in_region(cast.envelope_polygon_mm, [])
-    highs = ceiling_high_points([cast.envelope_polygon_mm], inside)
+    # the silicone region is the envelope minus every core: a core's underside (a fold
+    # valley, the cavity floor) is a ceiling the rising silicone can trap air under
+    holes = [c.polygon_mm for c in cast.cores]
+    inside = in_region(cast.envelope_polygon_mm, holes)
+    highs = ceiling_high_points([cast.envelope_polygon_mm, *holes], inside)
     pour = pour_features(highs, cast.envelope_polygon_mm, zt, settings)
     upper = upper - pour.solid
 
@@ -166,6 +169,7 @@ def build_outer_mold(cast: CastModel, settings: MoldSettings) -> OuterMold:
         seat_count=n_seats,
         vents=pour.vents,
         sprue_x_mm=pour.sprue_x_mm,
+        warnings=warnings,
     )
 
 

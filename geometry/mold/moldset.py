@@ -17,6 +17,7 @@ Units: mm, mm^3, deg C.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -212,15 +213,26 @@ def part_report(
 
 
 def export_mold_set(
-    mold_set: MoldSet, out_dir: Path, settings: MoldSettings, prefix: str = ""
+    mold_set: MoldSet,
+    out_dir: Path,
+    settings: MoldSettings,
+    prefix: str = "",
+    on_step: Callable[[str], None] | None = None,
 ) -> list[dict]:
-    """Write one binary STL per part into ``out_dir``; return the part reports."""
+    """Write one binary STL per part into ``out_dir``; return the part reports.
+
+    ``on_step`` (a progress bar) is called after each part's export and after its checks,
+    with the name of the step that follows.
+    """
     out_dir.mkdir(parents=True, exist_ok=True)
+    step = on_step or (lambda _next: None)
     reports = []
     for part in mold_set.parts:
         path = out_dir / f"{prefix}{part.name}.stl"
         to_trimesh(part.solid).export(path, file_type="stl")
+        step(f"checks {part.name}")
         reports.append(part_report(part, path, settings, prefix))
+        step("export")
     return reports
 
 

@@ -7,6 +7,7 @@ particular cast (keys fitting in the mold margin etc.) is :func:`check_fits`.
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass, fields
 
 from geometry.printability import CORE_MATERIALS, FDM_MIN_WALL_MM, MOLD_MATERIALS
@@ -80,15 +81,29 @@ class MoldSettings:
         return self
 
     @classmethod
-    def from_mapping(cls, data: dict) -> MoldSettings:
-        """Settings from a TOML table (``[mold]``); unknown keys are errors naming the key."""
+    def from_mapping(cls, data: dict, labels: dict[str, str] | None = None) -> MoldSettings:
+        """Settings from a TOML table (``[mold]``); unknown keys are errors naming the key.
+
+        ``labels`` maps a field to the name the user gave it by (a CLI flag such as
+        ``--clearance-mm``): validation errors then name that instead of the field.
+        """
         known = {f.name for f in fields(cls)}
         unknown = sorted(set(data) - known)
         if unknown:
             raise ValueError(
                 f"[mold] {unknown[0]} is not allowed: known keys are {', '.join(sorted(known))}"
             )
-        return cls(**data).validate()
+        try:
+            return cls(**data).validate()
+        except ValueError as exc:
+            raise ValueError(relabel(str(exc), labels or {})) from None
+
+
+def relabel(message: str, labels: dict[str, str]) -> str:
+    """``message`` with every whole-word field name in ``labels`` replaced by its label."""
+    for name, label in labels.items():
+        message = re.sub(rf"(?<![\w-]){re.escape(name)}\b", label, message)
+    return message
 
 
 def _range(name: str, value: float, low: float, high: float, *, low_open: bool = False) -> None:

@@ -21,7 +21,7 @@ FAU = FAUParameters()
 
 def test_build_fau_in_process_json(tmp_path, capsys):
     code = run(["geometry", "build", str(EXAMPLE), "--out", str(tmp_path), "--size-mm", "4",
-                "--json"])
+                "--wire-elements", "6", "--json"])
     out = capsys.readouterr().out
     assert code == 0
     data = json.loads(out)
@@ -31,8 +31,14 @@ def test_build_fau_in_process_json(tmp_path, capsys):
     assert data["silicone_volume_mm3"] == pytest.approx(profile.silicone_volume_mm3(FAU), rel=1e-4)
     assert data["cavity_volume_mm3"] == pytest.approx(profile.cavity_volume_mm3(FAU))
     assert data["bonding_area_mm2"] == pytest.approx(math.pi * 15.0**2)
-    assert data["mesh"]["min_scaled_jacobian"] > 0
+    # the straight tetra's scaled Jacobian: no sliver; gmsh's minSJ (1 for any P2) is not it
+    assert 0.01 <= data["mesh"]["min_scaled_jacobian"] < 1.0
     assert data["axisymmetric_mesh"]["element_type"] == "triangle6"
+    # meshed coil: inscribed facets, between the 6-gon (per wire circle) and the CAD helix
+    hexagon = 6 / (2 * math.pi) * math.sin(2 * math.pi / 6)
+    meshed, cad = data["meshed_coil_volume_mm3"], data["coil_volume_mm3"]
+    assert data["mesh"]["volumes_mm3"]["coil"] == meshed and data["mesh"]["wire_elements"] == 6
+    assert 0.98 * hexagon * cad <= meshed < cad
     for f in data["files"]:
         assert Path(f).is_file() and Path(f).stat().st_size > 0
     for part in data["parts"]:
@@ -47,6 +53,7 @@ def test_build_fau_in_process_json(tmp_path, capsys):
         (["--size-mm", "0"], "--size-mm = 0.0 is not allowed"),
         (["--size-mm", "nan"], "--size-mm = nan is not allowed"),
         (["--thin-elements", "0"], "--thin-elements = 0 is not allowed"),
+        (["--wire-elements", "2"], "--wire-elements = 2 is not allowed: integer in [3, 24]"),
     ],
 )
 def test_bad_flags_exit_2_with_one_line(tmp_path, capsys, argv, fragment):
@@ -65,6 +72,9 @@ def test_config_errors_exit_2(tmp_path, capsys):
     assert run(["geometry", "build", str(bad), "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err
     assert "fae.chanel_diameter_mm" in err and "channel_diameter_mm" in err
+    bad.write_text('[fau]\nheight_mm = 25.0\n[mold]\nmold_material = "wood"\n')
+    assert run(["geometry", "build", str(bad), "--out", str(tmp_path / "o")]) == 2
+    assert "mold_material = 'wood' is not allowed" in capsys.readouterr().err
     assert not (tmp_path / "o").exists()
 
 

@@ -14,6 +14,34 @@ from geometry import export, mesh, profile, solids
 from geometry.parameters import FAEParameters, FAUParameters
 
 FAU = FAUParameters()
+#: Smallest acceptable scaled Jacobian of a straight tetra (HXT meshes here reach ~0.03).
+MIN_SJ = 0.01
+
+
+def test_scaled_jacobian_closed_forms_and_vtk():
+    """Regular simplex 1, right-corner tetra 1/sqrt(2), flat 0, mirrored -1; random tetras
+    against VTK's (Verdict) scaled Jacobian, triangles against VTK's |SJ|."""
+    import pyvista as pv
+
+    regular = np.array([[1, 1, 1], [1, -1, -1], [-1, 1, -1], [-1, -1, 1]], dtype=float)
+    right = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]], dtype=float)
+    flat = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 1, 0]], dtype=float)
+    sj = mesh.scaled_jacobian(np.stack([regular[[0, 2, 1, 3]], right, flat, right[[0, 2, 1, 3]]]))
+    assert sj == pytest.approx([1.0, 1 / math.sqrt(2), 0.0, -1 / math.sqrt(2)], abs=1e-12)
+    tri = np.array([[[0, 0], [1, 0], [0.5, math.sqrt(3) / 2]], [[0, 0], [1, 0], [0, 1]]])
+    assert mesh.scaled_jacobian(tri) == pytest.approx([1.0, 2 / math.sqrt(3) / math.sqrt(2)])
+    rng = np.random.default_rng(3)
+    x = rng.normal(size=(40, 4, 3))
+    cells = np.hstack([np.full((40, 1), 4), np.arange(160).reshape(40, 4)]).ravel()
+    grid = pv.UnstructuredGrid(cells, np.full(40, pv.CellType.TETRA), x.reshape(-1, 3))
+    vtk = grid.cell_quality("scaled_jacobian")["scaled_jacobian"]
+    assert mesh.scaled_jacobian(x) == pytest.approx(vtk, abs=1e-12)
+    t = rng.normal(size=(30, 3, 2))
+    cells = np.hstack([np.full((30, 1), 3), np.arange(90).reshape(30, 3)]).ravel()
+    pts = np.column_stack([t.reshape(-1, 2), np.zeros(90)])
+    grid = pv.UnstructuredGrid(cells, np.full(30, pv.CellType.TRIANGLE), pts)
+    vtk = grid.cell_quality("scaled_jacobian")["scaled_jacobian"]
+    assert np.abs(mesh.scaled_jacobian(t)) == pytest.approx(vtk, abs=1e-12)
 
 
 @pytest.fixture(scope="module")
@@ -30,13 +58,15 @@ def fau3d(tmp_path_factory):
         tags, coords, _ = gmsh.model.mesh.getNodes()
         xyz = dict(zip(tags.tolist(), coords.reshape(-1, 3), strict=True))
         raw_xyz = np.array([[xyz[n] for n in el] for el in raw[:200]])
-    return {"out": out, "report": report, "parts": parts, "raw_xyz": raw_xyz, "thin": thin}
+    return {"out": out, "report": report, "parts": parts, "raw_xyz": raw_xyz, "thin": thin,
+            "sk": mesh.read_skfem(out / "fau.msh")}
 
 
 def test_fau_mesh_report(fau3d):
     r = fau3d["report"]
     assert r.element_type == "tetra10" and r.elements > 1000 and r.nodes > r.elements
-    assert r.min_scaled_jacobian > 0.0  # no inverted quadratic element
+    # scaled Jacobian of the straight tetra: no inverted or flat (sliver) element
+    assert MIN_SJ <= r.min_scaled_jacobian <= 1.0
     assert 0.0 < r.min_sicn <= 1.0
     assert {"silicone", "coil", "cavity_L1", "base", "top"} <= set(r.groups)
     assert fau3d["thin"] == pytest.approx(FAU.expansion_wall_thickness_mm / 2)
@@ -48,13 +78,18 @@ def test_every_stl_is_watertight_and_volumes_match(fau3d):
         tm = trimesh.load(p["path"])
         assert tm.is_watertight and tm.is_winding_consistent
         assert tm.volume > 0
-    # linear facets: chordal error; the coil (5 facets per circle) is resolved worst
+    # linear facets: chordal error; the coil (12 facets per circle) is resolved worst
     assert parts["silicone"]["volume_mm3"] == pytest.approx(
         profile.silicone_volume_mm3(FAU), rel=0.01
     )
-    assert parts["coil"]["volume_mm3"] == pytest.approx(profile.coil_volume_mm3(FAU), rel=0.35)
-    hexagon = 5 / (2 * math.pi) * math.sin(2 * math.pi / 5)  # inscribed pentagon / circle
-    assert parts["coil"]["volume_mm3"] >= 0.95 * hexagon * profile.coil_volume_mm3(FAU)
+    coil = profile.coil_volume_mm3(FAU)
+    assert parts["coil"]["volume_mm3"] == pytest.approx(coil, rel=0.05)
+    n = mesh.WIRE_ELEMENTS  # inscribed facets lose volume: between the n-gon and the circle
+    ngon = n / (2 * math.pi) * math.sin(2 * math.pi / n)
+    assert 0.98 * ngon * coil <= parts["coil"]["volume_mm3"] < coil
+    # the report's meshed coil volume (sum of tetra volumes) is the STL's (divergence theorem)
+    assert fau3d["report"].volumes_mm3["coil"] == pytest.approx(parts["coil"]["volume_mm3"],
+                                                                rel=1e-9)
 
 
 def test_gmsh_tetra10_order_differs_from_skfem(fau3d):
@@ -70,7 +105,7 @@ def test_read_back_into_skfem_with_tags(fau3d):
     path = fau3d["out"] / "fau.msh"
     m = meshio.read(path)
     assert "tetra10" in m.cells_dict
-    sk = mesh.read_skfem(path)
+    sk = fau3d["sk"]
     assert isinstance(sk, skfem.MeshTet2)
     assert set(sk.subdomains) == {"silicone", "coil"}
     assert {"cavity_L1", "base", "top"} <= set(sk.boundaries)
@@ -96,6 +131,55 @@ def test_read_back_into_skfem_with_tags(fau3d):
     assert np.isin(sk.boundaries["cavity_L1"], sk.boundary_facets()).all()
 
 
+def _membrane_depths(sk, fau):
+    """Depth below the outer flank (along its inward normal) of the corners of every tetra
+    in a fold flank's middle: ``(count of flanks, (4, k) depths)``.
+
+    The membrane is the silicone between an outer flank (a straight (r, z) segment of the V
+    folds) and the parallel inner flank ``t`` further in. A tetra is in it if its centroid
+    lies over the middle 60 % of a flank and all its corners at depths in [0, t] (which
+    leaves out the plate and side-wall junctions, where silicone goes deeper).
+    """
+    R, t = fau.outer_radius_mm, fau.expansion_wall_thickness_mm
+    outline = profile.silicone_outline(fau)
+    flanks = [
+        (a, b) for a, b in zip(outline, np.roll(outline, -1, axis=0), strict=True)
+        if abs(a[0] - b[0]) > 1e-9 and abs(a[1] - b[1]) > 1e-9 and min(a[0], b[0]) > R - 2 * t
+        and max(a[0], b[0]) >= R - 1e-9
+    ]
+    x = sk.p[:, sk.t]  # (3, 4, nel) corners
+    rz = np.stack([np.hypot(x[0], x[1]), x[2]])  # (2, 4, nel) in the (r, z) half-plane
+    c = rz.mean(axis=1)
+    depths = []
+    for a, b in flanks:
+        u = (b - a) / np.linalg.norm(b - a)
+        n = np.array([u[1], -u[0]])
+        if n[0] > 0:  # inward normal (towards smaller r)
+            n = -n
+        along = ((c - a[:, None]) * u[:, None]).sum(axis=0) / np.linalg.norm(b - a)
+        depth = np.einsum("i,ijk->jk", n, rz - a[:, None, None])  # (4, nel)
+        tol = 1e-3 * t
+        sel = (along > 0.2) & (along < 0.8) & (depth.min(axis=0) > -tol)
+        sel &= depth.max(axis=0) < t + tol
+        depths.append(depth[:, sel])
+    return len(flanks), np.concatenate(depths, axis=1)
+
+
+def test_two_quadratic_elements_through_the_membrane_in_3d(fau3d):
+    """Membrane tetras on the coarse FAU mesh (size 3 mm, thin size t/2): their extent along
+    the membrane normal is ~t/2, so a normal line crosses ~2 elements; the tetras touching
+    both faces (one element through) are counted: HXT does not honour the t/2 size field
+    everywhere (measured 1-3 % of the membrane tetras; ``thin_elements=3`` removes them)."""
+    count, depth = _membrane_depths(fau3d["sk"], FAU)
+    t = FAU.expansion_wall_thickness_mm
+    assert count == 4 * FAU.fold_count  # 2 flanks per fold, 2 zones
+    assert depth.shape[1] > 2000
+    extent = np.ptp(depth, axis=0)
+    assert np.median(extent) < 0.6 * t
+    through = (depth.min(axis=0) < 0.05 * t) & (depth.max(axis=0) > 0.95 * t)
+    assert through.mean() < 0.05
+
+
 @pytest.fixture(scope="module", params=[1, 3])
 def axisym(request, tmp_path_factory):
     fae = FAEParameters(layers=request.param)
@@ -117,7 +201,7 @@ def test_axisymmetric_tags_and_pappus_areas(axisym):
     fae, report, sk = axisym
     n = fae.layers
     assert isinstance(sk, skfem.MeshTri2) and report.element_type == "triangle6"
-    assert report.min_scaled_jacobian > 0
+    assert MIN_SJ <= report.min_scaled_jacobian <= 1.0
     assert set(sk.subdomains) == {"silicone", "coil"}
     assert {f"cavity_L{j}" for j in range(1, n + 1)} | {"base", "top", "axis"} <= set(
         sk.boundaries
@@ -171,10 +255,11 @@ def test_fae_coarse_mesh_stl_and_tags(tmp_path):
     with solids.gmsh_session():
         built = solids.build_fae_model(fae)
         cad = solids.physical_volume_mm3(built, "silicone")
-        mesh.apply_mesh_size(built, 5.0, thin_elements=1)
+        # 5 elements around the wire (not the default 12): a third of the elements
+        mesh.apply_mesh_size(built, 5.0, thin_elements=1, wire_elements=5)
         report = mesh.generate(built, 3, tmp_path / "fae.msh")
         parts = {p["name"]: p for p in export.export_stl(built, tmp_path, "fae")}
-    assert report.min_scaled_jacobian > 0
+    assert MIN_SJ <= report.min_scaled_jacobian <= 1.0
     for p in parts.values():
         tm = trimesh.load(p["path"])
         assert tm.is_watertight and tm.is_winding_consistent and tm.volume > 0

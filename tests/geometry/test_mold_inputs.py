@@ -76,9 +76,10 @@ def test_cli_rejects_bad_flags_before_building(monkeypatch, capsys, tmp_path):
         monkeypatch.setattr(geometry.mold, name, boom)
     out = str(tmp_path / "o")
     cases = [
-        (["--clearance-mm", "0"], "clearance_mm = 0.0 is not allowed"),
+        (["--clearance-mm", "-0.1"], "--clearance-mm = -0.1 is not allowed: (0, 1] mm"),
         (["--what", "gripper"], "--what = 'gripper' is not allowed"),
-        (["--mold-material", "wood"], "mold_material = 'wood' is not allowed"),
+        (["--mold-material", "wood"], "--mold-material = 'wood' is not allowed"),
+        (["--mold-margin-mm", "2"], "--mold-margin-mm = 2.0 is not allowed: [2.4, 50] mm"),
     ]
     for extra, expected in cases:
         code = run(["geometry", "mold", "--out", out, *extra])
@@ -90,6 +91,12 @@ def test_cli_rejects_bad_flags_before_building(monkeypatch, capsys, tmp_path):
     bad.write_text("[mold]\nclearance_mm = 0.2\nwall = 3\n", encoding="utf-8")
     assert run(["geometry", "mold", str(bad), "--out", out]) == 2
     assert "[mold] wall is not allowed" in capsys.readouterr().err
+    # a value from the file keeps its field name; a flag overriding it is what is checked
+    bad.write_text("[mold]\nclearance_mm = 5.0\n", encoding="utf-8")
+    assert run(["geometry", "mold", str(bad), "--out", out]) == 2
+    assert "error: clearance_mm = 5.0 is not allowed" in capsys.readouterr().err
+    assert run(["geometry", "mold", str(bad), "--out", out, "--clearance-mm", "2"]) == 2
+    assert "--clearance-mm = 2.0 is not allowed" in capsys.readouterr().err
     bad.write_text("[fau]\nouter_diameter_mm = -30\n", encoding="utf-8")
     assert run(["geometry", "mold", str(bad), "--out", out]) == 2
     assert "outer_diameter_mm = -30" in capsys.readouterr().err
@@ -99,11 +106,32 @@ def test_cli_fau_mold_set_in_process(monkeypatch, capsys, tmp_path):
     from validation.cli import run
 
     _geometry_wired(monkeypatch)
+    import geometry.export
+
+    steps: list[str] = []
+
+    class Recorder(geometry.export.Stages):
+        """The real progress bar, recording each step and checking it ends full."""
+
+        def __call__(self, next_description):
+            steps.append(next_description)
+            super().__call__(next_description)
+
+        def __exit__(self, *exc):
+            task = self.progress.tasks[0]
+            steps.append(f"{task.completed:g}/{task.total:g}")
+            super().__exit__(*exc)
+
+    monkeypatch.setattr(geometry.export, "Stages", Recorder)
     config = tmp_path / "petg.toml"
     config.write_text('[mold]\ncore_mold_material = "PETG"\n', encoding="utf-8")
     code = run(["geometry", "mold", str(config), "--out", str(tmp_path), "--json"])
     result = json.loads(capsys.readouterr().out)
     assert code == 0
+    # progress: build, then export and checks of every part, then the PNG
+    n = len(result["parts"])
+    assert steps[0] == "export" and steps[-2:] == ["done", f"{2 * n + 2}/{2 * n + 2}"]
+    assert steps[1:-2:2] == [f"checks {p['name'].removeprefix('fau_')}" for p in result["parts"]]
     names = {p["name"] for p in result["parts"]}
     assert {"fau_mold_half_a", "fau_mold_half_b", "fau_mold_base", "fau_core_L1"} <= names
     assert {"fau_core_L1_mold_a", "fau_core_L1_mold_b"} <= names

@@ -127,3 +127,30 @@ def test_high_points_of_a_cup_and_a_dome():
     cavity = np.array([[0.0, 2.0], [5.0, 2.0], [5.0, 8.0], [0.0, 8.0]])
     highs = ceiling_high_points([outer, cavity], in_region(outer, [cavity]))
     assert [h.z_mm for h in highs] == [10.0]
+
+
+def test_outer_mold_finds_the_air_trap_under_a_core():
+    """A core whose underside has an upward notch (r 2..3 mm up to z = 8 over a floor at
+    z = 5) leaves a ring of silicone under wax: the outer mold must see it (the envelope
+    alone has only its top), and, with the core above it, report it as a trap."""
+    import manifold3d as mf
+
+    from geometry.mold.build import build_outer_mold
+    from geometry.mold.cast import CastModel, CorePrint, CoreSpec
+    from geometry.mold.settings import MoldSettings
+
+    envelope = np.array([[0.0, 0.0], [10.0, 0.0], [10.0, 20.0], [0.0, 20.0]])
+    core_polygon = np.array(
+        [[0.0, 5.0], [2.0, 5.0], [2.0, 8.0], [3.0, 8.0], [3.0, 5.0], [5.0, 5.0], [5.0, 20.0],
+         [0.0, 20.0]]
+    )
+    core = revolve_polygons([core_polygon], 32)
+    spec = CoreSpec("core", core, core, (CorePrint((0.0, 0.0, 20.0), (0.0, 0.0, 1.0), 4.0, 4.0),),
+                    core_polygon)
+    cast = CastModel("notched", revolve_polygons([envelope], 32), envelope, (spec,), (),
+                     mf.Manifold(), 0.0)
+    outer = build_outer_mold(cast, MoldSettings(segments=32))
+    traps = [w for w in outer.warnings if w.startswith("air trap")]
+    assert traps == ["air trap at r = 2.00..3.00 mm, z = 8.00 mm cannot be vented vertically: "
+                     "degas the silicone in vacuum or tilt while pouring"]
+    assert all(z == 20.0 for _, z in outer.vents)

@@ -81,6 +81,9 @@ FAE_ERRORS = [
     ({"channel_angles_deg": (0.0,)}, "need layers - 1 = 2"),
     ({"channel_angles_deg": ("a", "b")}, "channel_angles_deg"),
     ({"rib_width_mm": 2.0}, "rib_width_mm = 2"),
+    # accepted before: the channel at r = 10.875 came within 0.125 mm of the fold valley
+    ({"fau": FAUParameters(fold_depth_mm=3.4)}, "fold_depth_mm = 3.4"),
+    ({"fau": FAUParameters(fold_depth_mm=3.4)}, "allowed fold_depth_mm <= 2.525"),
 ]
 
 
@@ -89,6 +92,17 @@ def test_fae_errors_name_the_parameter(kwargs, fragment):
     with pytest.raises(ValueError) as info:
         FAEParameters(**kwargs)
     assert fragment in str(info.value)
+
+
+def test_channel_to_fold_valley_limit_is_the_castable_wall():
+    """At the limit (valley - channel edge == min wall) the FAE is accepted, just past it not."""
+    fae = FAEParameters()
+    edge = fae.channel_radius_mm + fae.channel_diameter_mm / 2 + fae.fau.min_wall_mm
+    depth = fae.fau.outer_radius_mm - edge
+    FAEParameters(fau=FAUParameters(fold_depth_mm=depth))
+    with pytest.raises(ValueError, match="outer fold valley"):
+        FAEParameters(fau=FAUParameters(fold_depth_mm=depth + 0.01))
+    FAEParameters(fau=FAUParameters(fold_depth_mm=depth + 0.01), layers=1)  # no channel
 
 
 ROBOT_ERRORS = [
@@ -127,7 +141,10 @@ def test_partial_config_derives_model_values():
         ({"fae": {"layer": 3}}, "unknown key 'fae.layer'"),
         ({"robot": {"law": 1}}, "unknown key 'robot.law'"),
         ({"platform": {"thick_mm": 5}}, "thickness_mm, diameter_mm"),
-        ({"mold": {}}, "unknown section [mold]"),
+        ({"molds": {}}, "unknown section [molds]"),
+        ({"mold": {"clearence_mm": 0.2}}, "[mold] clearence_mm is not allowed"),
+        ({"mold": {"clearance_mm": 2.0}}, "clearance_mm = 2.0 is not allowed: (0, 1] mm"),
+        ({"mold": 3}, "[mold]"),
         ({"fau": 3}, "[fau]"),
     ],
 )
@@ -135,6 +152,14 @@ def test_unknown_keys_are_errors(data, fragment):
     with pytest.raises(ValueError) as info:
         parameters_from_dict(data)
     assert fragment in str(info.value)
+
+
+def test_one_file_serves_build_and_mold():
+    """``build`` reads the ``[mold]`` table a user file carries for ``mold`` (and checks it)."""
+    data = {"fau": {"height_mm": 24.0}, "mold": {"clearance_mm": 0.3, "mold_material": "PETG"}}
+    p = parameters_from_dict(data)
+    assert p.fae.fau.height_mm == 24.0
+    assert p == parameters_from_dict({"fau": {"height_mm": 24.0}})
 
 
 def test_unknown_key_lists_allowed_keys(tmp_path):
