@@ -89,9 +89,7 @@ def thick_cylinder(
     order: int = 2,
 ) -> Path:
     """Quarter ring A <= r <= B in the first quadrant (plane strain), written to ``path``."""
-    _check_positive("geometry.inner_radius_mm", inner_radius_mm)
-    _check_radii(inner_radius_mm, outer_radius_mm)
-    _check_mesh(size_mm, order, outer_radius_mm - inner_radius_mm)
+    _check_shell(inner_radius_mm, outer_radius_mm, size_mm, order)
     A, B = float(inner_radius_mm), float(outer_radius_mm)
     with gmsh_session() as gmsh:
         occ = gmsh.model.occ
@@ -143,9 +141,7 @@ def thick_cylinder_mapped(
     import meshio
     import numpy as np
 
-    _check_positive("geometry.inner_radius_mm", inner_radius_mm)
-    _check_radii(inner_radius_mm, outer_radius_mm)
-    _check_mesh(size_mm, order, outer_radius_mm - inner_radius_mm)
+    _check_shell(inner_radius_mm, outer_radius_mm, size_mm, order)
     n_r, n_t = mapped_ring_divisions(inner_radius_mm, outer_radius_mm, size_mm)
     k = int(order)  # lattice nodes per element edge - 1
     m_r, m_t = k * n_r + 1, k * n_t + 1
@@ -202,9 +198,7 @@ def thick_sphere(
     order: int = 2,
 ) -> Path:
     """Octant shell A <= r <= B, x, y, z >= 0 (3D), written to ``path``."""
-    _check_positive("geometry.inner_radius_mm", inner_radius_mm)
-    _check_radii(inner_radius_mm, outer_radius_mm)
-    _check_mesh(size_mm, order, outer_radius_mm - inner_radius_mm)
+    _check_shell(inner_radius_mm, outer_radius_mm, size_mm, order)
     A, B = float(inner_radius_mm), float(outer_radius_mm)
     with gmsh_session() as gmsh:
         occ = gmsh.model.occ
@@ -273,6 +267,15 @@ def block(
             gmsh.model.addPhysicalGroup(dim - 1, tags, name=name)
         gmsh.model.addPhysicalGroup(dim, [body], name="silicone")
         return _mesh_and_write(gmsh, dim, size_mm, order, Path(path))
+
+
+def _check_shell(
+    inner_radius_mm: float, outer_radius_mm: float, size_mm: float, order: int
+) -> None:
+    """Validate a ring/shell A < B and its mesh size and order, before any meshing."""
+    _check_positive("geometry.inner_radius_mm", inner_radius_mm)
+    _check_radii(inner_radius_mm, outer_radius_mm)
+    _check_mesh(size_mm, order, outer_radius_mm - inner_radius_mm)
 
 
 def _check_radii(inner_radius_mm: float, outer_radius_mm: float) -> None:
