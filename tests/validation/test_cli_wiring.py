@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import subprocess
 import sys
 
@@ -92,3 +93,15 @@ def test_negative_comma_lists_are_values_not_flags(monkeypatch, capsys):
 def test_run_returns_exit_code_for_usage_errors(capsys):
     assert cli.run(["model", "forward", "--no-such-flag"]) == 2
     assert cli.run(["--help"]) == 0
+
+
+def test_closed_stdout_pipe_is_not_a_traceback(monkeypatch):
+    # `pasoro model forward ... | head -1`: the reader has gone before we write
+    read_end, write_end = os.pipe()
+    os.close(read_end)
+    closed_pipe = os.fdopen(write_end, "w", buffering=1)  # line-buffered: print flushes
+    monkeypatch.setattr(sys, "stdout", closed_pipe)
+    monkeypatch.setattr(sys, "argv", ["pasoro", "model", "forward", "--pressures-kpa", "40,0,0"])
+    with pytest.raises(SystemExit) as exc:
+        cli.main()
+    assert exc.value.code == 0
