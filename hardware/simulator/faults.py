@@ -116,12 +116,17 @@ class FaultLog:
 
     def lost_seqs(self) -> set[int]:
         """Device sequence numbers the injected faults cost (dropped, corrupted, cut off)."""
-        lost: set[int] = set()
-        for e in self.events:
-            if e["kind"] in ("drop", "corrupt"):
-                lost.add(e["seq"])
-            lost.update(e.get("lost_seqs", ()))
-        return lost
+        return lost_seqs_of(self.events)
+
+
+def lost_seqs_of(events: list[dict]) -> set[int]:
+    """Device sequence numbers that logged fault events cost (from the log or its JSON lines)."""
+    lost: set[int] = set()
+    for e in events:
+        if e["kind"] in ("drop", "corrupt"):
+            lost.add(e["seq"])
+        lost.update(e.get("lost_seqs", ()))
+    return lost
 
 
 def frame_seq(frame: bytes) -> int | None:

@@ -20,7 +20,7 @@ import time
 from collections.abc import Iterator
 from pathlib import Path
 
-from hardware.simulator.faults import parse_fault_spec
+from hardware.simulator.faults import lost_seqs_of, parse_fault_spec
 from hardware.simulator.response import ModelResponse
 from hardware.simulator.server import SimulatorServer
 
@@ -110,12 +110,7 @@ class SimProcess:
 
     def lost_seqs(self) -> set[int]:
         """Device sequence numbers the injected faults cost (as the simulator logged them)."""
-        lost: set[int] = set()
-        for e in self.events:
-            if e["kind"] in ("drop", "corrupt"):
-                lost.add(e["seq"])
-            lost.update(e.get("lost_seqs", ()))
-        return lost
+        return lost_seqs_of(self.events)
 
     def count(self, kind: str) -> int:
         return sum(1 for e in self.events if e["kind"] == kind)
