@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 import argparse
+import io
 import json
-import os
 import subprocess
 import sys
 
@@ -95,13 +95,29 @@ def test_run_returns_exit_code_for_usage_errors(capsys):
     assert cli.run(["--help"]) == 0
 
 
-def test_closed_stdout_pipe_is_not_a_traceback(monkeypatch):
-    # `pasoro model forward ... | head -1`: the reader has gone before we write
-    read_end, write_end = os.pipe()
-    os.close(read_end)
-    closed_pipe = os.fdopen(write_end, "w", buffering=1)  # line-buffered: print flushes
-    monkeypatch.setattr(sys, "stdout", closed_pipe)
-    monkeypatch.setattr(sys, "argv", ["pasoro", "model", "forward", "--pressures-kpa", "40,0,0"])
-    with pytest.raises(SystemExit) as exc:
-        cli.main()
+class _ClosedPipe(io.TextIOBase):
+    """stdout whose reader has gone: writes fail with EPIPE (as after `| head -1`).
+
+    A stand-in rather than a real closed pipe: native libraries loaded by other tests may
+    reset SIGPIPE to its default action, which would kill the test process instead.
+    """
+
+    def __init__(self, fd: int) -> None:
+        self._fd = fd
+
+    def write(self, text: str) -> int:
+        raise BrokenPipeError(32, "Broken pipe")
+
+    def fileno(self) -> int:
+        return self._fd
+
+
+def test_closed_stdout_pipe_is_not_a_traceback(monkeypatch, tmp_path):
+    with open(tmp_path / "stdout", "w") as target:
+        monkeypatch.setattr(sys, "stdout", _ClosedPipe(target.fileno()))
+        monkeypatch.setattr(
+            sys, "argv", ["pasoro", "model", "forward", "--pressures-kpa", "40,0,0"]
+        )
+        with pytest.raises(SystemExit) as exc:
+            cli.main()
     assert exc.value.code == 0
