@@ -1,7 +1,10 @@
-"""The ``pasoro`` console script: wires each package's sub-command group together.
+"""The ``pasoro`` console script: the edge of every package, wired together.
 
-Each package owns the code behind its group in ``<package>/cli.py`` and exposes
-``register(group, common)``; this module only builds the parser tree and runs the handler.
+Each package's command group lives in ``validation/cli/<group>.py`` and exposes
+``register(group, common)``; validation's own top-level commands (``verify``, ``report``,
+``sweep``) expose ``register(top, common)``. All are plain imports, so a broken module fails
+loudly at start-up instead of silently removing its commands. This module only builds the
+parser tree, runs the handler and sets the exit code.
 
 Contract for handlers (``args.handler``):
 
@@ -18,25 +21,32 @@ Progress and live status go to stderr so that stdout stays machine-readable.
 from __future__ import annotations
 
 import argparse
-import importlib
 import json
-import math
 import os
 import re
 import sys
 from collections.abc import Callable, Sequence
 from typing import Any, NoReturn
 
-#: Sub-command groups and the module that owns each, in ``--help`` order.
-GROUPS: dict[str, tuple[str, str]] = {
-    "model": ("model.cli", "closed-form paper model: kinematics, pose, pressure law, statics"),
-    "geometry": ("geometry.cli", "FAU / FAE / robot solids, molds, wax cores, tagged meshes"),
-    "fea": ("fea.cli", "second-order Yeoh FEA on scikit-fem under cavity pressure"),
-    "rig": ("hardware.cli", "rig simulator, acquisition protocols, run database"),
+from validation.cli import fea as fea_cli
+from validation.cli import geometry as geometry_cli
+from validation.cli import model as model_cli
+from validation.cli import report as report_cli
+from validation.cli import rig as rig_cli
+from validation.cli import sweep as sweep_cli
+from validation.cli import verify as verify_cli
+from validation.edge.output import format_human, json_default, sanitize
+
+#: Sub-command groups and the edge module of each, in ``--help`` order.
+GROUPS = {
+    "model": (model_cli, "closed-form paper model: kinematics, pose, pressure law, statics"),
+    "geometry": (geometry_cli, "FAU / FAE / robot solids, molds, wax cores, tagged meshes"),
+    "fea": (fea_cli, "second-order Yeoh FEA on scikit-fem under cavity pressure"),
+    "rig": (rig_cli, "rig simulator, acquisition plans, run database"),
 }
 
-#: Top-level commands owned by ``validation`` itself (registered by ``validation.commands``).
-VALIDATION_MODULE = "validation.commands"
+#: validation's own top-level commands, in ``--help`` order.
+TOP_LEVEL = (verify_cli, report_cli, sweep_cli)
 
 
 _NUMBER = r"-?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
@@ -59,53 +69,6 @@ class OneLineErrorParser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message} (see '{self.prog} --help')\n")
 
 
-def _json_default(value: Any) -> Any:
-    """Make numpy scalars/arrays and paths JSON-serialisable."""
-    if hasattr(value, "tolist"):
-        return value.tolist()
-    if hasattr(value, "__fspath__"):
-        return str(value)
-    raise TypeError(f"not JSON-serialisable: {type(value).__name__}")
-
-
-def _sanitize(value: Any) -> Any:
-    """Replace non-finite floats by ``None`` so the output is strict JSON."""
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    if isinstance(value, dict):
-        return {str(k): _sanitize(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [_sanitize(v) for v in value]
-    if hasattr(value, "tolist"):
-        return _sanitize(value.tolist())
-    return value
-
-
-def format_human(value: Any, indent: int = 0) -> str:
-    """Render a result dict as indented ``key: value`` lines for people."""
-    pad = "  " * indent
-    if isinstance(value, dict):
-        lines = []
-        for key, item in value.items():
-            if isinstance(item, dict) or (
-                isinstance(item, list) and item and isinstance(item[0], dict)
-            ):
-                lines.append(f"{pad}{key}:")
-                lines.append(format_human(item, indent + 1))
-            else:
-                lines.append(f"{pad}{key}: {format_human(item)}")
-        return "\n".join(lines)
-    if isinstance(value, list):
-        if value and isinstance(value[0], dict):
-            return "\n".join(
-                f"{pad}- " + format_human(item, indent + 1).lstrip() for item in value
-            )
-        return "[" + ", ".join(format_human(v) for v in value) + "]"
-    if isinstance(value, float):
-        return f"{value:.6g}"
-    return str(value)
-
-
 def build_parser() -> argparse.ArgumentParser:
     """The whole parser tree: one group per package plus validation's own commands."""
     common = argparse.ArgumentParser(add_help=False)
@@ -120,14 +83,15 @@ def build_parser() -> argparse.ArgumentParser:
         ),
     )
     top = parser.add_subparsers(dest="group", metavar="COMMAND", parser_class=OneLineErrorParser)
-    for name, (module_name, help_text) in GROUPS.items():
+    for name, (module, help_text) in GROUPS.items():
         group_parser = top.add_parser(name, help=help_text, description=help_text)
         group = group_parser.add_subparsers(
             dest="command", metavar="SUBCOMMAND", parser_class=OneLineErrorParser
         )
         group_parser.set_defaults(group_parser=group_parser)
-        importlib.import_module(module_name).register(group, common)
-    importlib.import_module(VALIDATION_MODULE).register(top, common)
+        module.register(group, common)
+    for module in TOP_LEVEL:
+        module.register(top, common)
     return parser
 
 
@@ -157,9 +121,9 @@ def run(argv: Sequence[str] | None = None) -> int:
         return 0
     exit_code = int(result.pop("_exit_code", 0)) if isinstance(result, dict) else 0
     if getattr(args, "json", False):
-        print(json.dumps(_sanitize(result), default=_json_default))
+        print(json.dumps(sanitize(result), default=json_default))
     else:
-        print(format_human(_sanitize(result)))
+        print(format_human(sanitize(result)))
     return exit_code
 
 
@@ -176,5 +140,4 @@ def main() -> None:
     sys.exit(code)
 
 
-if __name__ == "__main__":
-    main()
+__all__ = ["GROUPS", "OneLineErrorParser", "build_parser", "format_human", "main", "run"]

@@ -1,0 +1,5 @@
+"""``python -m validation.cli``: the ``pasoro`` console script."""
+
+from validation.cli import main
+
+main()

@@ -1,0 +1,10 @@
+"""``pasoro verify``: registered by validation itself (not built yet)."""
+
+from __future__ import annotations
+
+import argparse
+
+
+def register(top: argparse._SubParsersAction, common: argparse.ArgumentParser) -> None:
+    """Add ``pasoro verify`` to the top-level commands (nothing yet)."""
+    del top, common
