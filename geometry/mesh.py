@@ -210,11 +210,12 @@ def generate(built: BuiltModel, dim: int = 3, path: str | Path | None = None) ->
 # -- axisymmetric profile model ------------------------------------------------------------
 
 
-def build_axisymmetric_model(fae: FAEParameters) -> BuiltModel:
+def build_axisymmetric_model(fae: FAEParameters, coil: bool = True) -> BuiltModel:
     """The (r, z) section of an FAE (``layers == 1``: a FAU) as a tagged 2D gmsh model.
 
     Off-axis channels of layers > 1 are not axisymmetric and are left out (those cavities are
-    closed in this model); layer 1 keeps its axial inlet.
+    closed in this model); layer 1 keeps its axial inlet. ``coil=False``: silicone only (the
+    FEA variant embeds the coil).
     """
     import gmsh
 
@@ -235,7 +236,7 @@ def build_axisymmetric_model(fae: FAEParameters) -> BuiltModel:
     rw = fau.wire_diameter_mm / 2
     lc = 2 * math.pi * rw / AXISYM_WIRE_ELEMENTS
     holes, disks = [], []
-    for r, z in profile.coil_sections(fau, n):
+    for r, z in profile.coil_sections(fau, n) if coil else []:
         c = geo.addPoint(r, z, 0, lc)
         p = [geo.addPoint(r + rw * dx, z + rw * dy, 0, lc)
              for dx, dy in ((1, 0), (0, 1), (-1, 0), (0, -1))]
@@ -246,7 +247,7 @@ def build_axisymmetric_model(fae: FAEParameters) -> BuiltModel:
     silicone = geo.addPlaneSurface([outer, *holes])
     geo.synchronize()
     built = BuiltModel(kind="fae_axisym" if n > 1 else "fau_axisym")
-    built.volumes = {"silicone": [silicone], "coil": disks}
+    built.volumes = {"silicone": [silicone], "coil": disks} if coil else {"silicone": [silicone]}
     built.surfaces = {k: v for k, v in sorted(curves.items()) if k != "outer"}
     for name, tags in built.volumes.items():
         gmsh.model.addPhysicalGroup(2, tags, name=name)

@@ -327,14 +327,19 @@ def _annotate(
     return built
 
 
-def build_fae_model(fae: FAEParameters, kind: str = "fae") -> BuiltModel:
-    """Build an FAE (``kind="fau"`` for ``layers == 1``) in the current gmsh model."""
+def build_fae_model(fae: FAEParameters, kind: str = "fae", coil: bool = True) -> BuiltModel:
+    """Build an FAE (``kind="fau"`` for ``layers == 1``) in the current gmsh model.
+
+    ``coil=False`` leaves the wire out (silicone only: the FEA variant embeds the coil).
+    """
     parts = _stack(fae)
     clearance = channel_clearances_current(fae, parts)
     air_volumes = {f"L{k}": _volume(t) for k, t in parts.air.items()}
+    if not coil:
+        gmsh_remove(parts.coils)
     built = _assemble(
         kind,
-        {"silicone": [parts.envelope], "coil": parts.coils},
+        {"silicone": [parts.envelope], "coil": parts.coils if coil else []},
         {f"L{k}": t for k, t in parts.air.items()},
         0.0,
         fae.height_mm,
@@ -347,13 +352,20 @@ def build_fau_model(fau: FAUParameters) -> BuiltModel:
     return build_fae_model(FAEParameters(fau=fau, layers=1), kind="fau")
 
 
-def build_robot_model(params: RobotGeometryParameters) -> BuiltModel:
-    """Build the robot: three FAEs on radius R between the fixed and the moving platform."""
+def build_robot_model(
+    params: RobotGeometryParameters, coil: bool = True, platforms: bool = True
+) -> BuiltModel:
+    """Build the robot: three FAEs on radius R between the fixed and the moving platform.
+
+    ``coil=False, platforms=False`` is the FEA variant: silicone only, the FAEs standing on
+    z = 0 (the inlets open there) up to the FAE height.
+    """
     import gmsh
 
     occ = gmsh.model.occ
     fae, fau = params.fae, params.fae.fau
     tpl, H = params.platform_thickness_mm, fae.height_mm
+    z0 = -tpl if platforms else 0.0
     rp = params.platform_diameter_mm / 2
     R = params.robot.radius_mm
     solids: dict[str, list[int]] = {"silicone": [], "coil": []}
@@ -362,7 +374,10 @@ def build_robot_model(params: RobotGeometryParameters) -> BuiltModel:
     clearance: dict[str, float] = {}
     air_volumes: dict[str, float] = {}
     for i, phi in sorted(params.fae_phase_angles_rad.items()):
-        parts = _stack(fae, z_start=-tpl)
+        parts = _stack(fae, z_start=z0)
+        if not coil:
+            gmsh_remove(parts.coils)
+            parts.coils = []
         for key, v in channel_clearances_current(fae, parts).items():
             clearance[f"E{i}_{key}"] = v
         parts = _place(parts, phi, R * math.cos(phi), R * math.sin(phi))
@@ -371,10 +386,19 @@ def build_robot_model(params: RobotGeometryParameters) -> BuiltModel:
         air.update({f"E{i}_L{k}": t for k, t in parts.air.items()})
         air_volumes.update({f"E{i}_L{k}": _volume(t) for k, t in parts.air.items()})
         zones += parts.fold_zones
-    solids["platform_fixed"] = [occ.addCylinder(0, 0, -tpl, 0, 0, tpl, rp)]
-    solids["platform_moving"] = [occ.addCylinder(0, 0, H, 0, 0, tpl, rp)]
-    built = _assemble("robot", solids, air, -tpl, H + tpl)
+    if platforms:
+        solids["platform_fixed"] = [occ.addCylinder(0, 0, -tpl, 0, 0, tpl, rp)]
+        solids["platform_moving"] = [occ.addCylinder(0, 0, H, 0, 0, tpl, rp)]
+    built = _assemble("robot", solids, air, z0, H + (tpl if platforms else 0.0))
     return _annotate(built, fau, zones, clearance, air_volumes)
+
+
+def gmsh_remove(volumes: list[int]) -> None:
+    """Delete OCC volumes (and their unshared boundaries) from the current model."""
+    import gmsh
+
+    if volumes:
+        gmsh.model.occ.remove([(3, t) for t in volumes], recursive=True)
 
 
 # -- channel routing check -----------------------------------------------------------------
