@@ -15,12 +15,16 @@ contract with ``fea`` (docs/fea-meshes.md):
   (:mod:`geometry.coil_path`; their nodes are not mesh nodes); axisymmetric a group of
   dimension 0, one vertex at each wire-section centre (r, z).
 
-3D membranes: the fold membranes are cut (OCC fragment with planes and annuli) into
-hexahedron-like pieces, one per fold flank and angular sector, and meshed transfinite, so
-``thin_elements`` tetrahedra span the wall thickness everywhere outside the channel ribs
-while the ring direction keeps ``ring_size_mm``; the rest is gmsh's Delaunay 3D. Should
-the transfinite constraints fail, the membrane is meshed with an isotropic size field
-instead (``membrane_method`` in the report says which).
+Thin walls: the fold membranes are cut (an OCC fragment with radial planes and annuli at
+the fold levels) into hexahedron-like pieces, one per fold flank and angular sector (at most
+60 degrees), and meshed transfinite: ``thin_elements`` tetrahedra through the wall, two
+along each flank and ``ring_size_mm`` around the axis, instead of an isotropic
+``t / thin_elements`` everywhere (3.4x fewer elements for the FAE). gmsh splits each hex
+cell of a transfinite volume along fixed diagonals; a surface whose own triangulation
+differs is re-meshed with the other arrangement, and a mesh that still does not conform is
+an error. The sectors around the channel ribs (solid silicone) stay unstructured, under the
+isotropic thin-wall size. The boundary groups are assigned from where each meshed face lies
+(:func:`_classify_boundary`), not from CAD tags.
 """
 
 from __future__ import annotations
@@ -37,7 +41,7 @@ from typing import Any
 
 import numpy as np
 
-from geometry import coil_path, mesh, membrane, profile, solids
+from geometry import coil_path, membrane, mesh, profile, solids
 from geometry.parameters import FAEParameters, RobotGeometryParameters
 
 #: Bumped when the mesh a given input produces changes (part of the input hash).
@@ -50,7 +54,8 @@ DEFAULT_SIZE_MM = 3.0
 BORE_ELEMENTS = 8
 #: Angular sectors of the structured membrane are at most this wide (radians).
 MAX_SECTOR_RAD = math.radians(60.0)
-#: Rib sectors: the rib's half width plus this margin at the membrane's inner radius (mm).
+#: Rib sectors (unstructured, the rib is solid): the rib's half width plus this margin at
+#: the membrane's inner radius (mm); the membrane statistics leave them out too.
 RIB_MARGIN_MM = 0.5
 
 Progress = Callable[..., None]
@@ -102,14 +107,16 @@ def check_inputs(
         raise ValueError(f"analysis = {analysis!r} is not allowed: one of {', '.join(ANALYSES)}")
     if kind == "robot" and analysis != "3d":
         raise ValueError("analysis = 'axisymmetric' is not allowed for kind = 'robot': '3d'")
-    for name, v, lo, hi in (("size_mm", size_mm, 0.2, 20.0),
-                            ("ring_size_mm", ring_size_mm, 0.1, 20.0)):
-        if v is None and name == "ring_size_mm":
-            continue
-        if isinstance(v, bool) or not isinstance(v, int | float) or not (
-            math.isfinite(v) and lo <= v <= hi
-        ):
-            raise ValueError(f"{name} = {v!r} is not allowed: a number in [{lo:g}, {hi:g}] mm")
+    v = size_mm
+    if isinstance(v, bool) or not isinstance(v, int | float) or not (
+        math.isfinite(v) and 0.2 <= v <= 20.0
+    ):
+        raise ValueError(f"size_mm = {v!r} is not allowed: a number in [0.2, 20] mm")
+    r = ring_size_mm
+    if r is not None and (isinstance(r, bool) or not isinstance(r, int | float) or not (
+        math.isfinite(r) and 0.1 <= r <= 20.0
+    )):
+        raise ValueError(f"ring_size_mm = {r!r} is not allowed: a number in [0.1, 20] mm")
     if isinstance(thin_elements, bool) or not isinstance(thin_elements, int) or not (
         1 <= thin_elements <= 6
     ):
@@ -167,22 +174,45 @@ def input_hash(
     return hashlib.sha256(text.encode()).hexdigest()
 
 
-# -- 3D: membrane partition --------------------------------------------------------------------
+# -- 3D -----------------------------------------------------------------------------------------
 
 
 @dataclass
 class _Frame:
-    """One FAE's placement: axis at (x, y), rotated by ``phase`` about z."""
+    """One FAE's placement: axis at (x, y), rotated by ``phase`` about z (radians)."""
 
     x: float
     y: float
     phase: float
-    planes: list[float]  # local plane angles (rad, sorted, in [0, 2 pi))
-    rib_sectors: list[int]  # indices i of sectors (planes[i], planes[i+1]) around a rib
 
 
-def _sector_planes(fae: FAEParameters) -> tuple[list[float], list[int]]:
-    """Local angles of the radial cut planes and the sectors that hold a channel rib."""
+def _frames(kind: str, params: RobotGeometryParameters) -> list[_Frame]:
+    if kind != "robot":
+        return [_Frame(0.0, 0.0, 0.0)]
+    R = params.robot.radius_mm
+    return [_Frame(R * math.cos(phi), R * math.sin(phi), phi)
+            for _, phi in sorted(params.fae_phase_angles_rad.items())]
+
+
+def _sizes(fae: FAEParameters, size_mm: float, thin_elements: int) -> None:
+    """Global size ``size_mm``, graded from the boundary meshes (the structured membrane
+    faces); curvature sizing gives the inlet and channel bores ``BORE_ELEMENTS`` elements
+    around."""
+    import gmsh
+
+    thin = fae.fau.expansion_wall_thickness_mm / thin_elements
+    gmsh.option.setNumber("Mesh.MeshSizeMax", size_mm)
+    gmsh.option.setNumber("Mesh.MeshSizeMin", thin / 2)
+    gmsh.option.setNumber("Mesh.MeshSizeFromCurvature", BORE_ELEMENTS)
+    gmsh.option.setNumber("Mesh.MeshSizeFromPoints", 0)
+    gmsh.option.setNumber("Mesh.MeshSizeExtendFromBoundary", 1)
+
+
+def _sector_planes(fae: FAEParameters) -> tuple[list[float], dict[int, int]]:
+    """Local angles of the radial cut planes (the revolution seam, each rib's sector bounds,
+    and enough between them for sectors of at most ``MAX_SECTOR_RAD``), and the sectors
+    around a channel: sector index -> the layer j the channel feeds (FAUs below j carry its
+    rib there)."""
     fau = fae.fau
     two_pi = 2 * math.pi
     seam = solids._seam_angle(fae) % two_pi
@@ -202,16 +232,18 @@ def _sector_planes(fae: FAEParameters) -> tuple[list[float], list[int]]:
         n = max(1, math.ceil((b - a) / MAX_SECTOR_RAD - 1e-9))
         planes += [(a + (b - a) * k / n) % two_pi for k in range(n)]
     planes = sorted(planes)
-    rib_sectors = []
+    rib_sectors: dict[int, int] = {}
     for i, a in enumerate(planes):
         b = planes[(i + 1) % len(planes)] + (two_pi if i + 1 == len(planes) else 0.0)
         mid = 0.5 * (a + b)
-        if any(abs((mid - c + math.pi) % two_pi - math.pi) < 1e-6 for c in ribs):
-            rib_sectors.append(i)
+        for j, c in enumerate(ribs, start=2):
+            if abs((mid - c + math.pi) % two_pi - math.pi) < 1e-6:
+                rib_sectors[i] = j
     return planes, rib_sectors
 
 
-def _membrane_tools(fae: FAEParameters, frame: _Frame) -> list[int]:
+def _membrane_tools(fae: FAEParameters, frame: _Frame, planes: list[float],
+                    rib_sectors: dict[int, int]) -> list[int]:
     """Cut faces (OCC surface tags) that split the fold membranes into hex-like pieces: a
     radial rectangle per plane and zone, an annular sector per fold level and sector (none
     in the rib sectors, whose rib is solid)."""
@@ -221,7 +253,6 @@ def _membrane_tools(fae: FAEParameters, frame: _Frame) -> list[int]:
     fau = fae.fau
     R, d, w = fau.outer_radius_mm, fau.fold_depth_mm, fau.fold_wall_width_mm
     r0, r1 = R - d - w - 0.3, R + 0.3
-    planes = frame.planes
     tools: list[int] = []
     for k in range(1, fae.layers + 1):
         for z0, z1 in profile.fold_zone_z_mm(fau, k):
@@ -232,7 +263,7 @@ def _membrane_tools(fae: FAEParameters, frame: _Frame) -> list[int]:
                 tools.append(rect)
             for r, z in profile._fold_outer(fau, z0):
                 for i, a in enumerate(planes):
-                    if i in frame.rib_sectors:
+                    if rib_sectors.get(i, 0) > k:  # FAU k carries this channel's rib
                         continue
                     b = planes[(i + 1) % len(planes)] + (
                         2 * math.pi if i + 1 == len(planes) else 0.0)
@@ -251,6 +282,8 @@ def _membrane_tools(fae: FAEParameters, frame: _Frame) -> list[int]:
     return tools
 
 
+
+
 def _partition(tool_faces: list[int]) -> None:
     """Fragment the silicone with the cut faces and drop their parts outside it."""
     import gmsh
@@ -265,6 +298,133 @@ def _partition(tool_faces: list[int]) -> None:
         if loose:
             occ.remove(loose, recursive=False)
             occ.synchronize()
+
+
+def _sector_span(planes: list[float], angle: float) -> float:
+    for i, a in enumerate(planes):
+        b = planes[(i + 1) % len(planes)] + (2 * math.pi if i + 1 == len(planes) else 0.0)
+        if a <= angle < b or a <= angle + 2 * math.pi < b:
+            return b - a
+    return 2 * math.pi / len(planes)
+
+
+def _local(p: np.ndarray, fr: _Frame) -> tuple[float, float, float]:
+    """(r, z, angle) of a point in an FAE's frame."""
+    x, y = p[0] - fr.x, p[1] - fr.y
+    return math.hypot(x, y), float(p[2]), (math.atan2(y, x) - fr.phase) % (2 * math.pi)
+
+
+def _ordered_corners(points: dict[int, np.ndarray], fr: _Frame) -> list[int] | None:
+    """The 8 corner points of a membrane piece in one orientation for every piece: i from
+    the inner to the outer flank, j up the flank, k counter-clockwise (gmsh's s0..s7)."""
+    loc = {t: _local(p, fr) for t, p in points.items()}
+    angles = sorted(loc, key=lambda t: loc[t][2])
+    # the two angular ends; a piece never spans the angle 0 of its frame by more than a
+    # sector, so unwrap around the first corner's angle
+    a0 = loc[angles[0]][2]
+    unwrapped = {t: (loc[t][2] - a0 + math.pi) % (2 * math.pi) - math.pi for t in loc}
+    order = sorted(loc, key=lambda t: unwrapped[t])
+    ends = [order[:4], order[4:]]
+    out: list[int] = []
+    for group in ends:
+        low = sorted(group, key=lambda t: loc[t][1])[:2]
+        high = sorted(group, key=lambda t: loc[t][1])[2:]
+        if abs(loc[low[0]][1] - loc[low[1]][1]) > 1e-6:
+            return None
+        lo_in, lo_out = sorted(low, key=lambda t: loc[t][0])
+        hi_in, hi_out = sorted(high, key=lambda t: loc[t][0])
+        out += [lo_in, lo_out, hi_out, hi_in]
+    return out
+
+
+def _set_transfinite(
+    fae: FAEParameters, frames: list[_Frame], planes: list[float], thin_elements: int,
+    ring_size_mm: float,
+) -> list[int]:
+    """Transfinite constraints on every hex-like membrane piece; returns their volumes."""
+    import gmsh
+
+    fau = fae.fau
+    R = fau.outer_radius_mm
+    r_min = R - fau.fold_depth_mm - fau.fold_wall_width_mm - 1e-3
+    flank = math.hypot(fau.fold_depth_mm, fau.fold_half_pitch_mm)
+    along = max(2, math.ceil(flank / (2 * fau.expansion_wall_thickness_mm / thin_elements)))
+    zones = [z for k in range(1, fae.layers + 1) for z in profile.fold_zone_z_mm(fau, k)]
+    counts: dict[int, int] = {}
+    pieces: list[tuple[int, list[int], list[int]]] = []
+    for _, v in gmsh.model.getEntities(3):
+        _, faces = gmsh.model.getAdjacencies(3, v)
+        if len(faces) != 6:
+            continue
+        xmin, ymin, zmin, xmax, ymax, zmax = gmsh.model.getBoundingBox(3, v)
+        if not any(zmin > z0 - 1e-6 and zmax < z1 + 1e-6 for z0, z1 in zones):
+            continue
+        fr = min(frames, key=lambda f: math.hypot(0.5 * (xmin + xmax) - f.x,
+                                                  0.5 * (ymin + ymax) - f.y))
+        corners = {t for _, t in gmsh.model.getBoundary([(3, v)], combined=False,
+                                                         recursive=True)}
+        curves: set[int] = set()
+        ok = len(corners) == 8
+        for f in faces:
+            _, cs = gmsh.model.getAdjacencies(2, f)
+            ok = ok and len(cs) == 4
+            curves.update(int(c) for c in cs)
+        if not ok or len(curves) != 12:
+            continue
+        local: dict[int, int] = {}
+        for c in curves:
+            typ = gmsh.model.getType(1, c)
+            lo, hi = gmsh.model.getParametrizationBounds(1, c)
+            ends = np.array(gmsh.model.getValue(1, c, [lo[0], hi[0]])).reshape(2, 3)
+            mid = np.array(gmsh.model.getValue(1, c, [0.5 * (lo[0] + hi[0])]))
+            r_mid, _, ang = _local(mid, fr)
+            if r_mid < r_min:
+                ok = False
+                break
+            if typ in ("Circle", "Ellipse"):
+                local[c] = max(1, math.ceil(_sector_span(planes, ang) * R / ring_size_mm)) + 1
+            elif typ == "Line":
+                flat = abs(ends[1, 2] - ends[0, 2]) < 1e-6
+                local[c] = thin_elements + 1 if flat else along + 1
+            else:
+                ok = False
+                break
+        if not ok:
+            continue
+        pts = {t: np.array(gmsh.model.getValue(0, t, [])) for t in corners}
+        order = _ordered_corners(pts, fr)
+        if order is None:
+            continue
+        counts.update(local)
+        pieces.append((v, faces, order))
+    for c, n in counts.items():
+        gmsh.model.mesh.setTransfiniteCurve(c, n)
+    for v, faces, order in pieces:
+        for f in faces:
+            gmsh.model.mesh.setTransfiniteSurface(f)
+        gmsh.model.mesh.setTransfiniteVolume(v, order)
+    return [v for v, _, _ in pieces]
+
+
+def _mismatched_faces(volumes: list[int]) -> set[int]:
+    """Faces of the transfinite volumes whose triangles are not faces of the volume's tets
+    (gmsh splits each hex cell along fixed diagonals; the surface picks its own)."""
+    import gmsh
+
+    bad: set[int] = set()
+    for v in volumes:
+        _, etags, nodes = gmsh.model.mesh.getElements(3, v)
+        t = np.asarray(nodes[0], dtype=np.int64).reshape(len(etags[0]), -1)[:, :4]
+        faces = np.sort(np.vstack([t[:, [0, 1, 2]], t[:, [0, 1, 3]], t[:, [0, 2, 3]],
+                                   t[:, [1, 2, 3]]]), axis=1)
+        have = set(map(tuple, faces.tolist()))
+        for f in gmsh.model.getAdjacencies(3, v)[1]:
+            _, ftags, fn = gmsh.model.mesh.getElements(2, f)
+            tri = np.asarray(fn[0], dtype=np.int64).reshape(len(ftags[0]), -1)[:, :3]
+            tri = np.sort(tri, axis=1)
+            if any(tuple(x) not in have for x in tri.tolist()):
+                bad.add(int(f))
+    return bad
 
 
 def _face_point(face: int) -> tuple[np.ndarray, float]:
@@ -326,107 +486,10 @@ def _classify_boundary(kind: str, fae: FAEParameters, frames: list[_Frame]) -> d
     return groups
 
 
-def _frame_of(x: float, y: float, frames: list[_Frame]) -> _Frame:
-    return min(frames, key=lambda f: math.hypot(x - f.x, y - f.y))
-
-
-def _set_transfinite(
-    fae: FAEParameters, frames: list[_Frame], thin_elements: int, ring_size_mm: float
-) -> int:
-    """Transfinite constraints on every hex-like membrane piece; returns their number."""
-    import gmsh
-
-    fau = fae.fau
-    R = fau.outer_radius_mm
-    r_min = R - fau.fold_depth_mm - fau.fold_wall_width_mm - 1e-3
-    flank = math.hypot(fau.fold_depth_mm, fau.fold_half_pitch_mm)
-    along = max(2, math.ceil(flank / (2 * fau.expansion_wall_thickness_mm / thin_elements)))
-    zones = [z for k in range(1, fae.layers + 1) for z in profile.fold_zone_z_mm(fau, k)]
-    counts: dict[int, int] = {}
-    pieces: list[tuple[int, list[int]]] = []
-    for _, v in gmsh.model.getEntities(3):
-        _, faces = gmsh.model.getAdjacencies(3, v)
-        if len(faces) != 6:
-            continue
-        xmin, ymin, zmin, xmax, ymax, zmax = gmsh.model.getBoundingBox(3, v)
-        if not any(zmin > z0 - 1e-6 and zmax < z1 + 1e-6 for z0, z1 in zones):
-            continue
-        fr = _frame_of(0.5 * (xmin + xmax), 0.5 * (ymin + ymax), frames)
-        corners = {t for _, t in gmsh.model.getBoundary([(3, v)], combined=False,
-                                                           recursive=True)}
-        if len(corners) != 8:
-            continue
-        curves: set[int] = set()
-        ok = True
-        for f in faces:
-            _, cs = gmsh.model.getAdjacencies(2, f)
-            ok &= len(cs) == 4
-            curves.update(int(c) for c in cs)
-        if not ok or len(curves) != 12:
-            continue
-        local: dict[int, int] = {}
-        for c in curves:
-            typ = gmsh.model.getType(1, c)
-            lo, hi = gmsh.model.getParametrizationBounds(1, c)
-            ends = np.array(gmsh.model.getValue(1, c, [lo[0], hi[0]])).reshape(2, 3)
-            mid = np.array(gmsh.model.getValue(1, c, [0.5 * (lo[0] + hi[0])]))
-            r_mid = math.hypot(mid[0] - fr.x, mid[1] - fr.y)
-            if r_mid < r_min:
-                ok = False
-                break
-            if typ in ("Circle", "Ellipse"):
-                ang = (math.atan2(mid[1] - fr.y, mid[0] - fr.x) - fr.phase) % (2 * math.pi)
-                span = _sector_span(fr.planes, ang)
-                local[c] = max(1, math.ceil(span * R / ring_size_mm)) + 1
-            elif typ == "Line":
-                flat = abs(ends[1, 2] - ends[0, 2]) < 1e-6
-                local[c] = thin_elements + 1 if flat else along + 1
-            else:
-                ok = False
-                break
-        if ok:
-            counts.update(local)
-            pieces.append((v, faces))
-    for c, n in counts.items():
-        gmsh.model.mesh.setTransfiniteCurve(c, n)
-    for v, faces in pieces:
-        for f in faces:
-            gmsh.model.mesh.setTransfiniteSurface(f)
-        gmsh.model.mesh.setTransfiniteVolume(v)
-    return len(pieces)
-
-
-def _sector_span(planes: list[float], angle: float) -> float:
-    for i, a in enumerate(planes):
-        b = planes[(i + 1) % len(planes)] + (2 * math.pi if i + 1 == len(planes) else 0.0)
-        if a <= angle < b or a <= angle + 2 * math.pi < b:
-            return b - a
-    return 2 * math.pi / len(planes)
-
-
-# -- 3D: build ---------------------------------------------------------------------------------
-
-
-def _frames(kind: str, params: RobotGeometryParameters, fae: FAEParameters) -> list[_Frame]:
-    planes, ribs = _sector_planes(fae)
-    if kind != "robot":
-        return [_Frame(0.0, 0.0, 0.0, planes, ribs)]
-    R = params.robot.radius_mm
-    return [_Frame(R * math.cos(phi), R * math.sin(phi), phi, planes, ribs)
-            for _, phi in sorted(params.fae_phase_angles_rad.items())]
-
-
-def _unstructured_sizes(built: solids.BuiltModel, size_mm: float, thin_elements: int) -> None:
-    """Fallback: the isotropic thin-wall size field of :func:`geometry.mesh.apply_mesh_size`."""
-    import gmsh
-
-    mesh.apply_mesh_size(built, size_mm, thin_elements=thin_elements, dim=3,
-                         wire_elements=BORE_ELEMENTS)
-    gmsh.option.setNumber("Mesh.MeshSizeFromCurvature", BORE_ELEMENTS)
-
-
-def _mesh_3d(kind, params, fae, size_mm, thin_elements, ring_size_mm, structured, progress):
-    """Build, partition, mesh and tag in the current gmsh session; return the method."""
+def _mesh_3d(kind: str, params: RobotGeometryParameters, fae: FAEParameters, size_mm: float,
+             thin_elements: int, ring_size_mm: float, progress: Progress) -> str:
+    """Build, partition, mesh and tag the silicone in the current gmsh session; return how
+    the membranes were meshed."""
     import gmsh
 
     progress("mesh", 0, 4, "building the solid")
@@ -434,36 +497,40 @@ def _mesh_3d(kind, params, fae, size_mm, thin_elements, ring_size_mm, structured
         built = solids.build_robot_model(params, coil=False, platforms=False)
     else:
         built = solids.build_fae_model(fae, kind=kind, coil=False)
+    solids.require_clear_channels(built.channel_clearance)
     _drop_groups()
-    frames = _frames(kind, params, fae)
-    n_pieces = 0
-    if structured:
-        progress("mesh", 1, 4, "partitioning the membranes")
-        tools: list[int] = []
-        for fr in frames:
-            tools += _membrane_tools(fae, fr)
-        _partition(tools)
-        n_pieces = _set_transfinite(fae, frames, thin_elements, ring_size_mm)
-        thin = fae.fau.expansion_wall_thickness_mm / thin_elements
-        gmsh.option.setNumber("Mesh.MeshSizeMax", size_mm)
-        gmsh.option.setNumber("Mesh.MeshSizeMin", thin / 2)
-        gmsh.option.setNumber("Mesh.MeshSizeFromCurvature", BORE_ELEMENTS)
-        gmsh.option.setNumber("Mesh.MeshSizeFromPoints", 0)
-        gmsh.option.setNumber("Mesh.MeshSizeExtendFromBoundary", 1)
-    else:
-        _unstructured_sizes(built, size_mm, thin_elements)
-    progress("mesh", 2, 4, "meshing (gmsh Delaunay 3D)")
+    frames = _frames(kind, params)
+    planes, rib_sectors = _sector_planes(fae)
+    tools: list[int] = []
+    for fr in frames:
+        tools += _membrane_tools(fae, fr, planes, rib_sectors)
+    _partition(tools)
+    pieces = _set_transfinite(fae, frames, planes, thin_elements, ring_size_mm)
+    _sizes(fae, size_mm, thin_elements)
     gmsh.option.setNumber("Mesh.Algorithm", 6)
     gmsh.option.setNumber("Mesh.Algorithm3D", 1)
-    gmsh.option.setNumber("Mesh.ElementOrder", 2)
-    gmsh.option.setNumber("Mesh.SecondOrderLinear", 1)
+    progress("mesh", 1, 4, f"meshing (Delaunay 3D, {len(pieces)} structured membrane pieces)")
+    # linear first: the diagonal check and re-mesh are cheap, then elevate to order 2
     gmsh.model.mesh.generate(3)
+    bad = _mismatched_faces(pieces)
+    if bad:
+        for f in bad:
+            gmsh.model.mesh.setTransfiniteSurface(f, "Right")
+        gmsh.model.mesh.clear()
+        gmsh.model.mesh.generate(3)
+        bad = _mismatched_faces(pieces)
+    if bad:
+        raise RuntimeError(
+            f"structured membrane pieces do not conform to their neighbours on {len(bad)} faces"
+        )
+    gmsh.option.setNumber("Mesh.SecondOrderLinear", 1)
+    gmsh.model.mesh.setOrder(2)
     groups = _classify_boundary(kind, fae, frames)
     if kind == "robot":
         for name in ("base", "top"):
             groups[name] = sorted(s for i in (1, 2, 3) for s in groups.get(f"{name}_E{i}", []))
     _add_groups(3, groups)
-    return f"transfinite ({n_pieces} pieces)" if structured else "size field"
+    return f"structured ({len(pieces)} transfinite pieces)"
 
 
 def _drop_groups() -> None:
@@ -569,37 +636,29 @@ def build_fea_mesh(
         params: the geometry (a FAU uses ``params.fae.fau``; the robot all of it).
         size_mm: global element size (mm).
         thin_elements: elements through the fold membranes' thickness.
-        ring_size_mm: 3D membrane element length around the FAE axis, at its outer radius
+        ring_size_mm: 3D membrane element length around the FAE axis at its outer radius
             (mm); default ``size_mm / 2``.
         segments_per_turn: coil polyline chords per turn (3D).
-        progress: ``progress(stage, done, total, info)``.
+        progress: ``progress(stage, done, total, info)``, stage ``"mesh"``.
     """
     check_inputs(kind, analysis, size_mm, thin_elements, ring_size_mm, segments_per_turn)
     progress = progress or _quiet
-    ring = float(ring_size_mm) if ring_size_mm is not None else size_mm / 2
     fae = part_fae(kind, params)
     path = Path(path)
+    ring = size_mm / 2 if ring_size_mm is None else float(ring_size_mm)
     digest = input_hash(kind, analysis, params, size_mm, thin_elements, ring_size_mm,
                         segments_per_turn)
     t_start = time.perf_counter()
     seconds: dict[str, float] = {}
     with solids.gmsh_session() as gmsh:
         if analysis == "3d":
-            try:
-                method = _mesh_3d(kind, params, fae, size_mm, thin_elements, ring, True,
-                                  progress)
-            except Exception as exc:  # gmsh raises plain Exception on meshing failures
-                if "ransfinite" not in str(exc):
-                    raise
-                gmsh.model.remove()
-                gmsh.model.add("pasoro")
-                method = _mesh_3d(kind, params, fae, size_mm, thin_elements, ring, False,
-                                  progress)
+            method = _mesh_3d(kind, params, fae, size_mm, thin_elements, ring, progress)
             dim = 3
         else:
+            progress("mesh", 0, 4, "building the section")
             built = mesh.build_axisymmetric_model(fae, coil=False)
             mesh.apply_mesh_size(built, size_mm, thin_elements=thin_elements, dim=2)
-            progress("mesh", 2, 4, "meshing (2D)")
+            progress("mesh", 1, 4, "meshing (2D)")
             gmsh.option.setNumber("Mesh.Algorithm", 6)
             gmsh.option.setNumber("Mesh.ElementOrder", 2)
             gmsh.option.setNumber("Mesh.SecondOrderLinear", 1)
@@ -607,17 +666,17 @@ def build_fea_mesh(
             method = "size field (2D)"
             dim = 2
         seconds["mesh"] = time.perf_counter() - t_start
-        progress("mesh", 3, 4, "measuring")
+        progress("mesh", 2, 4, "measuring")
         nodes, elements, corners, min_sj = _collect(dim)
-        centres = None
-        if kind == "robot":
-            centres = [(f.x, f.y, f.phase) for f in _frames(kind, params, fae)]
+        centres = [(f.x, f.y, f.phase) for f in _frames(kind, params)]
         rib_half = 0.0
         if dim == 3 and fae.layers > 1:
-            r_in = fae.fau.outer_radius_mm - fae.fau.fold_depth_mm - fae.fau.fold_wall_width_mm
+            fau = fae.fau
+            r_in = fau.outer_radius_mm - fau.fold_depth_mm - fau.fold_wall_width_mm
             rib_half = math.asin(min(1.0, (fae.rib_width_mm / 2 + RIB_MARGIN_MM) / r_in))
         depths = membrane.membrane_depths(corners, fae, centres, rib_half)
         through = membrane.elements_through(depths, fae.fau.expansion_wall_thickness_mm)
+        progress("mesh", 3, 4, "writing")
         if dim == 3:
             lines = coil_path.coil_polylines(kind, params, segments_per_turn)
             coil_cells = _add_coil(1, lines)

@@ -3,11 +3,11 @@
 The membrane is the silicone between an outer fold flank (a straight (r, z) segment of the V
 folds, :func:`geometry.profile.silicone_outline`) and the parallel inner flank at the normal
 thickness ``t = expansion_wall_thickness_mm`` further in. An element is a membrane element if
-its centroid lies over the middle 80 % of a flank and all its corners lie at depths in
-[0, t] below that flank; its *extent* is the spread of its corners' depths, and
-``t / extent`` the number of such elements a line through the wall crosses. In 3D the
-corners are taken to the (r, z) half-plane of their FAE (``centres``); sectors around the
-channel ribs (solid silicone, not a thin wall) are left out.
+all its corners lie between the heights of a flank's ends and at depths in [0, t] below
+that flank (the parallelogram of wall under the flank); its *extent* is the spread of its
+corners' depths, and ``t / extent`` the number of such elements a line through the wall
+crosses. In 3D the corners are taken to the (r, z) half-plane of their FAE (``centres``);
+sectors around the channel ribs (solid silicone, not a thin wall) are left out.
 """
 
 from __future__ import annotations
@@ -66,18 +66,17 @@ def membrane_depths(
     else:
         rz = np.moveaxis(x, 2, 0)
     rz = np.moveaxis(rz, 1, 2)  # (2, nc, nel)
-    c = rz.mean(axis=1)
     out = []
     for a, b in _flanks(fae):
         u = (b - a) / np.linalg.norm(b - a)
         n = np.array([u[1], -u[0]])
         if n[0] > 0:  # inward normal (towards smaller r)
             n = -n
-        along = ((c - a[:, None]) * u[:, None]).sum(axis=0) / np.linalg.norm(b - a)
         depth = np.einsum("i,ijk->jk", n, rz - a[:, None, None])
         tol = 1e-3 * t
-        sel = (along > 0.1) & (along < 0.9) & (depth.min(axis=0) > -tol)
-        sel &= depth.max(axis=0) < t + tol
+        z = rz[1]  # (nc, nel): the flank's piece of wall lies between its end heights
+        sel = (z.min(axis=0) > min(a[1], b[1]) - tol) & (z.max(axis=0) < max(a[1], b[1]) + tol)
+        sel &= (depth.min(axis=0) > -tol) & (depth.max(axis=0) < t + tol)
         out.append(depth[:, sel])
     return np.concatenate(out, axis=1)
 
