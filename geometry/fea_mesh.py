@@ -373,7 +373,6 @@ def _set_transfinite(
             continue
         local: dict[int, int] = {}
         for c in curves:
-            typ = gmsh.model.getType(1, c)
             lo, hi = gmsh.model.getParametrizationBounds(1, c)
             ends = np.array(gmsh.model.getValue(1, c, [lo[0], hi[0]])).reshape(2, 3)
             mid = np.array(gmsh.model.getValue(1, c, [0.5 * (lo[0] + hi[0])]))
@@ -381,11 +380,13 @@ def _set_transfinite(
             if r_mid < r_min:
                 ok = False
                 break
-            if typ in ("Circle", "Ellipse"):
-                local[c] = max(1, math.ceil(_sector_span(planes, ang) * R / ring_size_mm)) + 1
-            elif typ == "Line":
-                flat = abs(ends[1, 2] - ends[0, 2]) < 1e-6
+            flat = abs(ends[1, 2] - ends[0, 2]) < 1e-6
+            straight = np.linalg.norm(mid - ends.mean(axis=0)) < 1e-6
+            r_ends = [_local(e, fr)[0] for e in ends]
+            if straight:  # across the wall (horizontal) or along a flank
                 local[c] = thin_elements + 1 if flat else along + 1
+            elif flat and max(abs(r - r_mid) for r in r_ends) < 1e-6:  # an arc about the axis
+                local[c] = max(1, math.ceil(_sector_span(planes, ang) * R / ring_size_mm)) + 1
             else:
                 ok = False
                 break
