@@ -20,8 +20,8 @@ def location(loc: tuple[Any, ...], aliases: Mapping[str, str] | None = None) -> 
     for part in loc:
         if isinstance(part, int):
             text += f"[{part}]"
-        elif "[" in str(part) or "-" in str(part) and not str(part).startswith("--"):
-            continue  # pydantic's union/tag labels (e.g. "function-after[...]")
+        elif "[" in str(part):
+            continue  # pydantic's validator labels (e.g. "function-after[...]")
         else:
             text += ("." if text else "") + str(part)
     if aliases and text in aliases:
