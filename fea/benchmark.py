@@ -1,5 +1,8 @@
-"""Benchmark of the FEA (issue 5 item 9), runnable as ``python -m fea.benchmark [--quick] [--json]``
-or ``pasoro fea bench``.
+"""Benchmark of the FEA (issue 5 item 9), run as ``pasoro fea bench [--quick] [--json]``.
+
+It reports through the progress callback ``progress(stage, done, total, info)`` and meshes
+through the ``mesher(case) -> Region`` it is given (``fea`` has no mesher of its own: the edge
+passes ``validation.fea_run.case_region``). The figures and their history: docs/fea.md.
 
 (a) Plane-strain thick cylinder (A = 5, B = 10 mm, incompressible Yeoh C10 = 0.011,
     C20 = 0.0002 MPa, 9.53 kPa: inner stretch ~1.5) solved by pasoro and by FElupe in the same
@@ -27,12 +30,9 @@ machine may be shared); the table shows the fastest, the JSON also the medians.
 
 from __future__ import annotations
 
-import argparse
-import json
 import math
 import os
 import resource
-import sys
 import time
 from collections.abc import Callable
 from typing import Any
@@ -62,13 +62,19 @@ def _case(kind: str, size_mm: float, pressure_kpa: float, steps: int,
     )
 
 
+#: ``mesher(case) -> fea.problem.Region``: meshes a built-in case (given by the edge).
+Mesher = Callable[[Any], Any]
+
+
 def pasoro_inflation(kind: str, size_mm: float, pressure_kpa: float, steps: int = 5,
-                     layout: str = "unstructured") -> dict:
+                     layout: str = "unstructured", *, mesher: Mesher) -> dict:
     """Mesh + solve one built-in inflation case; error of the inner stretch vs closed form."""
-    from fea.run import run_case
+    from fea.run import run_region
 
     start = time.perf_counter()
-    result = run_case(_case(kind, size_mm, pressure_kpa, steps, layout), None, progress=False)
+    case = _case(kind, size_mm, pressure_kpa, steps, layout)
+    region = mesher(case)
+    result = run_region(case, region, None, mesh_s=time.perf_counter() - start)
     wall = time.perf_counter() - start
     err = result["error_vs_closed_form"]
     return {
@@ -259,7 +265,8 @@ def felupe_cylinder(n_radial: int, n_theta: int, steps: int = 5, threads: int | 
     }
 
 
-def refine_until(run: Callable[[Any], dict], levels: list, target: float, progress) -> list:
+def refine_until(run: Callable[[Any], dict], levels: list, target: float,
+                 progress: Callable[[str], None]) -> list:
     """Run ``levels`` in order until a run's error is <= target; all runs, last = the pick."""
     runs = []
     for level in levels:
@@ -299,21 +306,21 @@ def observed_order(h: list[float], errors: list[float]) -> float:
 
 
 def convergence_study(kind: str, sizes_mm: list[float], pressure_kpa: float,
-                      steps: int = 5) -> dict:
+                      steps: int = 5, *, mesher: Mesher) -> dict:
     """Inner-stretch error at several mesh sizes; h = (measure / elements)^(1/dim) (mm)."""
     dim = 2 if kind == "thick_cylinder" else 3
     measure = (math.pi * (B_MM**2 - A_MM**2) / 4 if dim == 2
                else math.pi * (B_MM**3 - A_MM**3) / 6)
-    runs = [pasoro_inflation(kind, s, pressure_kpa, steps) for s in sizes_mm]
+    runs = [pasoro_inflation(kind, s, pressure_kpa, steps, mesher=mesher) for s in sizes_mm]
     h = [(measure / r["elements"]) ** (1.0 / dim) for r in runs]
     errors = [r["error"] for r in runs]
     return {"kind": kind, "size_mm": sizes_mm, "h_mm": h, "dofs": [r["dofs"] for r in runs],
             "error": errors, "order": observed_order(h, errors), "runs": runs}
 
 
-def sphere_iteration_timing(size_mm: float, steps: int = 5) -> dict:
+def sphere_iteration_timing(size_mm: float, steps: int = 5, *, mesher: Mesher) -> dict:
     """3D sphere octant (tetra10): s per Newton iteration and where the time goes."""
-    run = pasoro_inflation("thick_sphere", size_mm, SPHERE_PRESSURE_KPA, steps)
+    run = pasoro_inflation("thick_sphere", size_mm, SPHERE_PRESSURE_KPA, steps, mesher=mesher)
     t = run["timings"]
     iters = max(run["newton_iterations"], 1)
     work = t.get("assembly_s", 0.0) + t.get("residual_s", 0.0) + t.get("linear_solve_s", 0.0)
@@ -372,11 +379,20 @@ def format_table(result: dict) -> str:
     return "\n".join(lines)
 
 
-def run_benchmark(quick: bool = False, progress: bool = True) -> dict:
-    """Both parts; ``quick`` uses small sizes (a smoke run, not the published figures)."""
+def run_benchmark(mesher: Mesher, quick: bool = False,
+                  progress: Callable[..., None] | None = None) -> dict:
+    """Both parts; ``quick`` uses small sizes (a smoke run, not the published figures).
+
+    ``progress("bench", done, None, info)`` reports each finished run."""
+    done = [0]
+
     def say(msg: str) -> None:
-        if progress:
-            print(f"bench: {msg}", file=sys.stderr, flush=True)
+        done[0] += 1
+        if progress is not None:
+            progress("bench", done[0], None, msg)
+
+    def inflate(*args: Any, **kwargs: Any) -> dict:
+        return pasoro_inflation(*args, mesher=mesher, **kwargs)
 
     sizes = [1.0, 0.8] if quick else [1.0, 0.8, 0.7, 0.6, 0.5, 0.4]
     # mapped polar grids (n_radial x n_theta): 2 x 5, 3 x 6, 4 x 8, 4 x 10, 5 x 12
@@ -386,20 +402,20 @@ def run_benchmark(quick: bool = False, progress: bool = True) -> dict:
     target = 1e-3 if quick else TARGET_ERROR
     repeats = 2 if quick else 7
     say("warm-up (imports)")
-    pasoro_inflation("thick_cylinder", 2.0, CYLINDER_PRESSURE_KPA)
+    inflate("thick_cylinder", 2.0, CYLINDER_PRESSURE_KPA)
     cylinder: dict[str, Any] = {"target_error": target, "pressure_kpa": CYLINDER_PRESSURE_KPA}
     def strip(rs: list[dict]) -> list[dict]:
         return [{k: v for k, v in r.items() if k != "timings"} for r in rs]
 
     runs = refine_until(
-        lambda s: pasoro_inflation("thick_cylinder", s, CYLINDER_PRESSURE_KPA, layout="mapped"),
+        lambda s: inflate("thick_cylinder", s, CYLINDER_PRESSURE_KPA, layout="mapped"),
         mapped_sizes, target, say,
     )
     cylinder["pasoro_runs"] = strip(runs)
     cylinder["pasoro"] = cylinder["pasoro_runs"][-1]
     # the unstructured gmsh mesh for comparison (not in the ratio)
     cylinder["pasoro_unstructured_runs"] = strip(refine_until(
-        lambda s: pasoro_inflation("thick_cylinder", s, CYLINDER_PRESSURE_KPA), sizes, target,
+        lambda s: inflate("thick_cylinder", s, CYLINDER_PRESSURE_KPA), sizes, target,
         say,
     ))
     cylinder["pasoro_unstructured"] = cylinder["pasoro_unstructured_runs"][-1]
@@ -413,9 +429,9 @@ def run_benchmark(quick: bool = False, progress: bool = True) -> dict:
         size_u = cylinder["pasoro_unstructured"]["size_mm"]
         say(f"timing the picks interleaved, {repeats} times each")
         times = interleaved_wall_times(
-            {"pasoro": lambda: pasoro_inflation("thick_cylinder", size, CYLINDER_PRESSURE_KPA,
+            {"pasoro": lambda: inflate("thick_cylinder", size, CYLINDER_PRESSURE_KPA,
                                                 layout="mapped"),
-             "pasoro_unstructured": lambda: pasoro_inflation("thick_cylinder", size_u,
+             "pasoro_unstructured": lambda: inflate("thick_cylinder", size_u,
                                                              CYLINDER_PRESSURE_KPA),
              "felupe": lambda: felupe_cylinder(*level),
              "felupe_1_thread": lambda: felupe_cylinder(*level, threads=1)},
@@ -451,34 +467,18 @@ def run_benchmark(quick: bool = False, progress: bool = True) -> dict:
     convergence = {
         "thick_cylinder": convergence_study(
             "thick_cylinder", [2.0, 1.4] if quick else [2.0, 1.4, 1.0, 0.7],
-            CYLINDER_PRESSURE_KPA),
+            CYLINDER_PRESSURE_KPA, mesher=mesher),
         "thick_sphere": convergence_study(
             "thick_sphere", [2.0, 1.5] if quick else [2.0, 1.5, 1.25, 1.0],
-            SPHERE_PRESSURE_KPA),
+            SPHERE_PRESSURE_KPA, mesher=mesher),
     }
     for study in convergence.values():
         study.pop("runs")
         say(f"{study['kind']}: observed order {study['order']:.2f}")
     say("sphere timing")
-    sphere = sphere_iteration_timing(1.5 if quick else 0.65)
+    sphere = sphere_iteration_timing(1.5 if quick else 0.65, mesher=mesher)
     result = {"quick": quick, "cylinder": cylinder, "convergence": convergence,
               "sphere": sphere}
     result["table"] = format_table(result)
     return result
 
-
-def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m fea.benchmark", description=__doc__)
-    parser.add_argument("--quick", action="store_true", help="small sizes (smoke run)")
-    parser.add_argument("--json", action="store_true", help="print one JSON object")
-    args = parser.parse_args(argv)
-    result = run_benchmark(quick=args.quick)
-    if args.json:
-        print(json.dumps(result, default=lambda v: v.tolist() if hasattr(v, "tolist") else str(v)))
-    else:
-        print(result["table"])
-    return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

@@ -18,10 +18,14 @@ A case file alone defines a run (units at this edge: mm, kPa, degrees)::
     [load]
     cavity_pressure_kpa = 9.53   # final value (thick_cylinder / thick_sphere: on "inner")
     steps = 10                   # initial number of load steps
+    [load.volume_control]        # optional: prescribe a cavity's volume instead
+    boundary = "inner"           # its pressure becomes an unknown (passes a balloon limit)
+    target_volume_ratio = 3.0    # final / undeformed volume (or target_volume_mm3)
     [solver]            # optional
     formulation = "auto"
     [output]            # optional
     vtu = true
+    png = true
 
 ``block``: ``lengths_mm = [Lx, Ly, Lz]`` (or ``[Lx, Ly]``: plane strain), and in ``[load]``
 ``mode = "uniaxial" | "equibiaxial" | "pure_shear"`` with ``stretch`` (the stretch of x, or of
@@ -34,18 +38,19 @@ x and y for equibiaxial, applied through prescribed displacements of the faces).
 "rotation"`` with ``boundary``, ``axis``, ``point_mm``, ``angle_deg``); per-subdomain
 materials as ``[material.subdomain.<name>]`` tables overriding ``[material]``.
 
-Unknown keys and out-of-range values are errors naming the key, e.g.
-``material.c10_mpa = -1 is not allowed: must be > 0``.
+This is the spec: it validates a dict (the edge reads the file: ``validation.edge.files``)
+and raises ``pydantic.ValidationError``; the edge turns it into one line naming the key, e.g.
+``material.c10_mpa = -1 is not allowed: must be > 0``. Pressures are given in kPa here and
+leave the spec in MPa (``pressure_mpa`` properties), the solver's unit.
 """
 
 from __future__ import annotations
 
 import math
-import tomllib
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, model_validator
 
 from fea.materials import LinearElasticMaterial, Material, YeohMaterial
 
@@ -159,13 +164,39 @@ class CavityLoad(_Strict):
     boundary: str
     pressure_kpa: Annotated[float, Field(allow_inf_nan=False)]
 
+    @property
+    def pressure_mpa(self) -> float:
+        return self.pressure_kpa / 1000.0
+
+
+class VolumeControlSpec(_Strict):
+    """``[load.volume_control]``: the cavity's final volume, as a ratio to its undeformed
+    volume or in mm^3 (one of the two); its pressure becomes an unknown."""
+
+    boundary: str | None = None  # default "inner" for thick_cylinder / thick_sphere
+    target_volume_ratio: Annotated[float, Field(gt=0, allow_inf_nan=False)] | None = None
+    target_volume_mm3: Annotated[float, Field(gt=0, allow_inf_nan=False)] | None = None
+
+    @model_validator(mode="after")
+    def _one_target(self) -> VolumeControlSpec:
+        if (self.target_volume_ratio is None) == (self.target_volume_mm3 is None):
+            raise _KeyError("target_volume_ratio", self.target_volume_ratio,
+                            "give exactly one of target_volume_ratio and target_volume_mm3")
+        return self
+
 
 class LoadSpec(_Strict):
     cavity_pressure_kpa: Annotated[float, Field(allow_inf_nan=False)] | None = None
     cavity: list[CavityLoad] | None = None
+    volume_control: VolumeControlSpec | None = None
     mode: Literal["uniaxial", "equibiaxial", "pure_shear"] | None = None
     stretch: Annotated[float, Field(gt=0.2, lt=10.0)] | None = None
     steps: Annotated[int, Field(ge=1, le=10000)] = 10
+
+    @property
+    def cavity_pressure_mpa(self) -> float | None:
+        """The built-in geometries' cavity pressure in MPa (None if not given)."""
+        return None if self.cavity_pressure_kpa is None else self.cavity_pressure_kpa / 1000.0
 
 
 class FixedConstraint(_Strict):
@@ -181,6 +212,10 @@ class RotationConstraint(_Strict):
     axis: Annotated[list[float], Field(min_length=3, max_length=3)]
     point_mm: Annotated[list[float], Field(min_length=3, max_length=3)]
     angle_deg: Annotated[float, Field(ge=-180, le=180)]
+
+    @property
+    def angle_rad(self) -> float:
+        return math.radians(self.angle_deg)
 
     @model_validator(mode="after")
     def _axis_nonzero(self) -> RotationConstraint:
@@ -206,7 +241,8 @@ class OutputSpec(_Strict):
 
 
 class Case(_Strict):
-    """A validated case file. ``base_dir``: the case file's folder (mesh files are relative)."""
+    """A validated case file; :attr:`base_dir` is the case file's folder (mesh files are
+    relative to it)."""
 
     geometry: GeometrySpec
     mesh: MeshSpec | None = None
@@ -215,11 +251,16 @@ class Case(_Strict):
     constraint: list[Annotated[FixedConstraint | RotationConstraint, Field(discriminator="kind")]]
     solver: SolverSpec = SolverSpec()
     output: OutputSpec = OutputSpec()
-    base_dir: str = "."
+    _base_dir: str = PrivateAttr(".")
+
+    @property
+    def base_dir(self) -> str:
+        return self._base_dir
 
     @model_validator(mode="after")
     def _sections_of_kind(self) -> Case:
         kind = self.geometry.kind
+        vc = self.load.volume_control
         if kind == "mesh":
             if self.mesh is not None:
                 raise _KeyError("mesh", "{...}", "the mesh comes from geometry.file", section="")
@@ -230,7 +271,7 @@ class Case(_Strict):
                     "use [[load.cavity]] tables (boundary, pressure_kpa) for a mesh",
                     section="load",
                 )
-            if not self.load.cavity and not self.constraint:
+            if not self.load.cavity and not self.constraint and vc is None:
                 raise _KeyError("cavity", None, "a mesh case needs [[load.cavity]]", "load")
         else:
             if self.mesh is None:
@@ -244,7 +285,25 @@ class Case(_Strict):
                 )
             if self.load.cavity is not None:
                 raise _KeyError("cavity", "[...]", "only for geometry.kind = 'mesh'", "load")
-        if kind in ("thick_cylinder", "thick_sphere") and self.load.cavity_pressure_kpa is None:
+        if vc is not None:
+            if kind == "block":
+                raise _KeyError("volume_control", "{...}", "not for 'block'", "load")
+            if kind == "mesh" and vc.boundary is None:
+                raise _KeyError("boundary", None, "required for geometry.kind = 'mesh'",
+                                "load.volume_control")
+            if kind != "mesh" and vc.boundary not in (None, "inner"):
+                raise _KeyError("boundary", vc.boundary, f"{kind} controls 'inner' only",
+                                "load.volume_control")
+            if kind != "mesh" and self.load.cavity_pressure_kpa is not None:
+                raise _KeyError("cavity_pressure_kpa", self.load.cavity_pressure_kpa,
+                                "not together with [load.volume_control] (the same cavity)",
+                                "load")
+            loaded = [c.boundary for c in self.load.cavity or []]
+            if vc.boundary in loaded:
+                raise _KeyError("boundary", vc.boundary, "it also has a [[load.cavity]] "
+                                "pressure", "load.volume_control")
+        if (kind in ("thick_cylinder", "thick_sphere") and self.load.cavity_pressure_kpa is None
+                and vc is None):
             raise _KeyError("cavity_pressure_kpa", None, f"required for {kind}", "load")
         if kind != "block":
             for key in ("mode", "stretch"):
@@ -291,74 +350,23 @@ class Case(_Strict):
 
 
 class _KeyError(ValueError):
-    """A validation failure that knows the key (pydantic prefixes its section)."""
+    """A validation failure that knows its key: ``loc`` is the key's path, relative to the
+    table that raised it or, with ``absolute``, to the case file's root; ``value`` the value
+    given (None: missing). The edge (``validation.edge.errors``) reads these attributes."""
 
     def __init__(self, key: str, value: Any, why: str, section: str | None = None) -> None:
-        self.key, self.value, self.why, self.section = key, value, why, section
+        self.loc = tuple(f"{section}.{key}".split(".")) if section else (key,)
+        self.absolute = section is not None
+        self.value = value
+        self.why = why
         super().__init__(why)
 
 
-_MESSAGES = {
-    "greater_than": lambda c: f"must be > {c['gt']}",
-    "greater_than_equal": lambda c: f"must be >= {c['ge']}",
-    "less_than": lambda c: f"must be < {c['lt']}",
-    "less_than_equal": lambda c: f"must be <= {c['le']}",
-    "literal_error": lambda c: f"must be one of {c['expected']}",
-    "extra_forbidden": lambda c: "unknown key",
-    "missing": lambda c: "required key is missing",
-    "finite_number": lambda c: "must be a finite number",
-    "float_parsing": lambda c: "must be a number",
-    "float_type": lambda c: "must be a number",
-    "int_type": lambda c: "must be an integer",
-    "int_parsing": lambda c: "must be an integer",
-    "int_from_float": lambda c: "must be an integer",
-    "bool_type": lambda c: "must be true or false",
-    "bool_parsing": lambda c: "must be true or false",
-    "string_type": lambda c: "must be a string",
-    "list_type": lambda c: "must be a list",
-    "too_short": lambda c: f"must have at least {c.get('min_length')} items",
-    "too_long": lambda c: f"must have at most {c.get('max_length')} items",
-    "model_type": lambda c: "must be a table",
-    "union_tag_invalid": lambda c: f"kind must be one of {c.get('expected_tags')}",
-    "union_tag_not_found": lambda c: "needs kind",
-}
-
-
-def _format(value: Any) -> str:
-    if isinstance(value, dict) or value == "{...}":
-        return "{...}"
-    if value == "[...]":
-        return value
-    if isinstance(value, str):
-        return repr(value)
-    return str(value)
-
-
-def _explain(exc: ValidationError) -> str:
-    """One line naming the key, its value and what is allowed (the first error)."""
-    err = exc.errors()[0]
-    loc = [str(p) for p in err["loc"] if not str(p).startswith(("function-after", "tagged-"))]
-    loc = [p for p in loc if p not in ("fixed", "rotation")]
-    ctx = err.get("ctx") or {}
-    cause = ctx.get("error")
-    if isinstance(cause, _KeyError):
-        section = cause.section if cause.section is not None else ".".join(loc)
-        key = f"{section}.{cause.key}" if section else cause.key
-        value = "(missing)" if cause.value is None else _format(cause.value)
-        if cause.value is None:
-            return f"{key} is missing: {cause.why}"
-        return f"{key} = {value} is not allowed: {cause.why}"
-    key = ".".join(loc) if loc else "case"
-    why = _MESSAGES.get(err["type"], lambda c: err["msg"])(ctx)
-    if err["type"] == "missing":
-        return f"{key} is missing: required key"
-    if err["type"] == "extra_forbidden":
-        return f"{key} is not allowed: unknown key"
-    return f"{key} = {_format(err.get('input'))} is not allowed: {why}"
-
-
 def parse_case(data: dict[str, Any], base_dir: str | Path = ".") -> Case:
-    """Validate a case given as a dict (the parsed TOML); ``ValueError`` naming the key."""
+    """Validate a case given as a dict (the parsed TOML); raises ``pydantic.ValidationError``.
+
+    ``base_dir``: the folder a ``geometry.file`` is relative to (the case file's folder).
+    """
     data = dict(data)
     constraints = data.get("constraint", [])
     if isinstance(constraints, list):  # kind defaults to "fixed" (pydantic needs the tag)
@@ -366,24 +374,9 @@ def parse_case(data: dict[str, Any], base_dir: str | Path = ".") -> Case:
             {"kind": "fixed", **c} if isinstance(c, dict) else c for c in constraints
         ]
     data["constraint"] = constraints
-    if "base_dir" in data:
-        raise ValueError("base_dir is not allowed: unknown key")
-    try:
-        return Case.model_validate({**data, "base_dir": str(base_dir)})
-    except ValidationError as exc:
-        raise ValueError(_explain(exc)) from None
-
-
-def load_case(path: str | Path) -> Case:
-    """Read and validate a TOML case file."""
-    path = Path(path)
-    if not path.is_file():
-        raise ValueError(f"CASE = {str(path)!r} is not allowed: no such file")
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except tomllib.TOMLDecodeError as exc:
-        raise ValueError(f"CASE = {str(path)!r} is not valid TOML: {exc}") from None
-    return parse_case(data, base_dir=path.parent)
+    case = Case.model_validate(data)
+    case._base_dir = str(base_dir)
+    return case
 
 
 def build_material(spec: MaterialSpec) -> Material:

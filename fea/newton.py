@@ -1,47 +1,15 @@
 """Newton-Raphson with a backtracking line search and adaptive load stepping.
 
-Load stepping: the load factor t goes from 0 to 1 (pressures, prescribed displacements and
-rotations, and the volume-control target all ramp with t). The first increment is
-``1/steps``; a failed step is retried from the last converged state with half the increment,
-down to ``1/steps / 2^MAX_CUTS`` (then the solve stops); after an easy step
-(<= ``EASY_ITERATIONS`` iterations) the increment grows by ``GROWTH`` but never beyond
-``1/steps`` (so ``steps`` is also the minimum number of reported steps). The predictor
-extrapolates the last four converged states (``extrapolate``; a failed predicted step is
-retried from the last converged state).
-
-Convergence is relative, never absolute (all must hold):
-
-* force: EITHER the force residual on the free displacement dofs ``||R_u|| <= tol * scale``,
-  with ``scale`` the largest of ``||f_ext||`` (the step's pressure load), ``||R_c||`` (the
-  reactions at constrained dofs, for displacement-driven steps) and a round-off floor
-  ``FORCE_FLOOR * mu_min * L^(dim-1)`` (the SOFTEST material's small-strain shear modulus,
-  L = volume^(1/dim); 2D: per unit thickness) that only matters for (nearly) stress-free
-  states such as a rigid rotation, where the other two vanish; OR the energy criterion
-  ``|du_k . (R_u(x_k) - R_u(x_k-1))| <= tol^2 * E_ref``: the work of the k-th correction (its
-  squared energy norm, ~ du K du) against the step's energy scale ``E_ref``, the largest of
-  the corrections' works and ``|du_step . f_int|`` (the step's increment against the
-  internal forces: the load's work scale, whatever the predictor). The force test alone
-  cannot pass when a stiff part (steel, E/mu ~ 1e7) sits in silicone: the stiff part's stress
-  round-off is ~ eps E |F| per point whatever its actual stress (F = I + Grad u is rounded
-  to eps), i.e. a force noise of ~1e-8 of a few-kPa cavity load (the FAU with its coil
-  stalled at 1.05e-8 for 25 iterations); that noise sits in stiff dofs, where it is weighted
-  by 1/E in the energy norm, so the energy criterion sees the converged state;
-* mixed u/p: ``||r_p|| <= tol * ||m||`` (volumetric-strain residual, m_i = integral psi_i);
-* volume control: ``|V_target - V| <= tol * V_target``;
-* the prescribed displacements are reached.
-
-Line search: the full Newton step is accepted if the merit (sum of the squared scaled
-residuals) decreases, or if the slope along the step, ``dx . R`` on the free dofs, at least
-halved (a stiff part that rotates rigidly raises the residual norm of a good full step by
-orders of magnitude through the linearised rotation's stretch); else the step is halved (at
-most ``LINE_SEARCH_CUTS`` times) and the best trial that decreased the merit is taken. Any
-iterate with J <= 0 at a quadrature point is rejected (the step is halved); a step that cannot
-avoid it fails with that reason.
+The load factor t ramps from 0 to 1 in steps of at most ``1 / job.steps``; a failed step is
+retried with half the increment (at most ``MAX_CUTS`` times), an easy one lets it grow again.
+Convergence is relative (force or energy criterion, volumetric and volume-control residuals,
+prescribed displacements reached); a converged step whose state is not physical (J outside
+``job.det_f_range``, or cavities that shrink under their inflating pressure) counts as
+failed. The criteria, their reasons and measurements: docs/fea.md, "Solver notes".
 """
 
 from __future__ import annotations
 
-import sys
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -49,9 +17,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from fea.constraints import reactions
+from fea.job import Job
 from fea.linear_solver import DirectSolver, LinearSolverError, choose_solver, is_symmetric
 from fea.problem import Problem, Rotation, Solution, StepResult
 from fea.system import Evaluation, System
+
+#: ``progress(stage, done, total, info)``: the project's plain progress callback.
+Progress = Callable[..., None]
 
 MAX_CUTS = 8
 EASY_ITERATIONS = 4
@@ -99,15 +71,18 @@ class StepOutcome:
 class NewtonSolver:
     """Drives the load stepping of one Problem on its System."""
 
-    def __init__(self, problem: Problem, progress: bool) -> None:
+    def __init__(self, problem: Problem, job: Job | None = None,
+                 progress: Progress | None = None) -> None:
         t0 = time.perf_counter()
         self.problem = problem
-        kind = choose_solver(problem.linear_solver)
+        self.job = job = job if job is not None else Job()
+        kind = choose_solver(job.linear_solver)
         self.system = System(problem)
         self.system.keep_surface_data = True  # for the symmetry test of the first tangent
         self.kind = kind
         self.solver: DirectSolver | None = None
         self.progress = progress
+        self._t_done = 0.0  # the last converged load factor (for progress reports)
         self.timings = Timings()
         self.timings.setup_s = time.perf_counter() - t0
         s = self.system
@@ -197,7 +172,7 @@ class NewtonSolver:
     def step(self, x_start: np.ndarray, t: float, base: np.ndarray | None = None) -> StepOutcome:
         """Newton iterations at load factor t from the predictor x_start (``base``: the last
         converged state, for the energy scale of the step; default x_start)."""
-        p = self.problem
+        j = self.job
         s = self.system
         x = x_start.copy()
         u_base = (x_start if base is None else base)[: s.n_u]
@@ -211,7 +186,7 @@ class NewtonSolver:
         reference = None  # merit after the first iteration, for divergence detection
         energy_ref = 0.0  # largest |dx_u . R_u| of this step's iterations (energy criterion)
         first_dx = None
-        for it in range(1, p.max_newton_iterations + 1):
+        for it in range(1, j.max_newton_iterations + 1):
             dc = target_c - x[self.con]
             rhs = -ev.residual[s.free_dofs]
             if self.con.size and np.any(dc):
@@ -225,8 +200,8 @@ class NewtonSolver:
             dx[self.con] = dc
             first_dx = dx if it == 1 else first_dx
             # skip the tangent of a trial that the quadratic rate predicts to be converged
-            likely_done = 10.0 * merit < p.tolerance or predicted_converged(
-                [np.sqrt(merit0), *norms], p.tolerance)
+            likely_done = 10.0 * merit < j.tolerance or predicted_converged(
+                [np.sqrt(merit0), *norms], j.tolerance)
             slope = float(dxf @ ev.residual[s.free_dofs])
             trial, trial_ev, reason = self._line_search(x, dx, t, merit, not likely_done, slope)
             if trial is None:
@@ -234,11 +209,12 @@ class NewtonSolver:
             energy = self._correction_energy(trial - x, trial_ev, ev)
             x, ev = trial, trial_ev
             energy_ref = max(energy_ref, energy, self._step_work(x[: s.n_u] - u_base, ev))
-            energy_done = 0.0 < energy <= p.tolerance**2 * energy_ref
+            energy_done = 0.0 < energy <= j.tolerance**2 * energy_ref
             merit, parts = self._norms(ev, x, t)
             norms.append(float(np.sqrt(merit)))
-            done = (parts[0] <= p.tolerance or energy_done) and all(
-                v <= p.tolerance for v in parts[1:])
+            self._report(self._t_done, f"t = {t:.4g}: iteration {it}, residual {norms[-1]:.2e}")
+            done = (parts[0] <= j.tolerance or energy_done) and all(
+                v <= j.tolerance for v in parts[1:])
             done = done and not np.any(target_c - x[self.con])
             if done:
                 return StepOutcome(True, x, ev, it, norms, first_dx=first_dx)
@@ -248,8 +224,8 @@ class NewtonSolver:
             if ev.data is None:
                 ev = self._evaluate(x, t, True)
         return StepOutcome(
-            False, x, ev, p.max_newton_iterations, norms,
-            f"no convergence in {p.max_newton_iterations} Newton iterations "
+            False, x, ev, j.max_newton_iterations, norms,
+            f"no convergence in {j.max_newton_iterations} Newton iterations "
             f"(relative residuals {', '.join(f'{v:.2e}' for v in parts)})",
         )
 
@@ -307,7 +283,38 @@ class NewtonSolver:
             "(load step too large or mesh too distorted)"
         )
 
+    # -- physical admissibility -----------------------------------------------------------
+    def _unphysical(self, out: StepOutcome, volumes_before: dict[str, float]) -> str:
+        """Why a converged state is not physical ("" if it is).
+
+        J = det F must lie in ``job.det_f_range`` at every quadrature point; and, under
+        pressure loads alone (no prescribed motion), the pressure work of the step
+        ``sum_b p_b (V_b - V_b,before)`` must not be negative: a cavity does not shrink under
+        its own inflating pressure on a stable path.
+        """
+        ev = out.evaluation
+        lo, hi = self.job.det_f_range
+        if ev is not None and not lo <= ev.min_det_f <= ev.max_det_f <= hi:
+            return (f"unphysical state: J = det F in [{ev.min_det_f:.3g}, {ev.max_det_f:.3g}], "
+                    f"outside the admissible range [{lo:g}, {hi:g}]")
+        loads = self.problem.loads
+        if ev is None or not loads or self._prescribed_motion():
+            return ""
+        work = sum(ld.pressure_mpa * (ev.volumes[ld.boundary] - volumes_before[ld.boundary])
+                   for ld in loads)
+        scale = sum(abs(ld.pressure_mpa) * volumes_before[ld.boundary] for ld in loads)
+        if work < -1e-9 * scale:
+            change = ", ".join(
+                f"{ld.boundary!r} {volumes_before[ld.boundary]:.6g} -> "
+                f"{ev.volumes[ld.boundary]:.6g} mm^3" for ld in loads)
+            return f"unphysical state: the cavities shrank under inflation ({change})"
+        return ""
+
     # -- load stepping ---------------------------------------------------------------------
+    def _report(self, t: float, info: str) -> None:
+        if self.progress is not None:
+            self.progress("solve", t, 1.0, info)
+
     def run(self, on_step: Callable[[StepResult], None] | None) -> Solution:
         p = self.problem
         s = self.system
@@ -316,13 +323,14 @@ class NewtonSolver:
         t = 0.0
         history = [(0.0, x)]  # the last four converged (load factor, state), for the predictor
         slope0 = None  # dx/dt at t = 0: the first step's first (linear) correction / its t
-        dt_max = 1.0 / p.steps
+        dt_max = 1.0 / self.job.steps
         dt = dt_max
         dt_min = dt_max / 2**MAX_CUTS
         steps: list[StepResult] = []
         message = "converged"
         total_iterations = 0
-        bar = _Progress(self.progress, s.n)
+        volumes = dict(self._evaluate(x, 0.0, False).volumes)
+        self._report(0.0, f"{s.n} DOFs")
         try:
             while t < 1.0 - 1e-12:
                 t_new = min(1.0, t + dt)
@@ -336,19 +344,26 @@ class NewtonSolver:
                     out = self.step(x, t_new)
                 total_iterations += out.iterations
                 if out.converged:
+                    reason = self._unphysical(out, volumes)
+                    if reason:
+                        out.converged, out.reason = False, reason
+                if out.converged:
                     if len(history) == 1 and out.first_dx is not None:
                         slope0 = out.first_dx / t_new
                     history = [*history[-3:], (t_new, out.x)]
                     x, t = out.x, t_new
+                    self._t_done = t
+                    volumes = dict(out.evaluation.volumes)
                     result = self._step_result(out, t)
                     steps.append(result)
-                    bar.update(t, len(steps), out.iterations, self.timings, total_iterations)
+                    self._report(t, self._status(len(steps), out.iterations, total_iterations))
                     if on_step is not None:
                         on_step(result)
                     if out.iterations <= EASY_ITERATIONS:
                         dt = min(dt_max, dt * GROWTH)
                 else:
                     dt *= 0.5
+                    self._report(t, f"step to t = {t_new:.4g} failed ({out.reason}); cut")
                     if dt < dt_min * (1 - 1e-12):
                         message = (
                             f"max step cuts ({MAX_CUTS}) reached at load factor {t:.6g} "
@@ -356,7 +371,6 @@ class NewtonSolver:
                         )
                         break
         finally:
-            bar.close()
             if self.solver is not None:
                 self.solver.release()
         converged = bool(steps) and t >= 1.0 - 1e-12 and message == "converged"
@@ -374,7 +388,15 @@ class NewtonSolver:
             wall_s=time.perf_counter() - t_wall + self.timings.setup_s,
             timings=self.timings.as_dict(),
             newton_iterations_total=total_iterations,
+            job=self.job,
         )
+
+    def _status(self, step: int, iterations: int, total_iterations: int) -> str:
+        """One line for the progress callback: step, iterations, seconds per iteration."""
+        n = max(total_iterations, 1)
+        tm = self.timings
+        return (f"step {step} ({iterations} it), {self.system.n} DOFs, asm "
+                f"{(tm.assembly_s + tm.residual_s) / n:.2f} lin {tm.linear_solve_s / n:.2f} s/it")
 
     def _step_result(self, out: StepOutcome, t: float) -> StepResult:
         s = self.system
@@ -395,52 +417,10 @@ class NewtonSolver:
         )
 
 
-class _Progress:
-    """Rich progress bar on stderr over the load factor (silent if disabled)."""
-
-    def __init__(self, enabled: bool, dofs: int) -> None:
-        self._bar = None
-        if not enabled:
-            return
-        from rich.console import Console
-        from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
-
-        self._bar = Progress(
-            TextColumn("solve {task.fields[dofs]} DOFs"),
-            BarColumn(bar_width=12),
-            TextColumn("t={task.completed:.3f} step {task.fields[step]} ({task.fields[it]} it)"),
-            TextColumn("{task.fields[rate]} {task.fields[per_it]}"),
-            TimeElapsedColumn(),
-            console=Console(file=sys.stderr),
-            transient=False,
-        )
-        self._bar.start()
-        self._t0 = time.perf_counter()
-        self._task = self._bar.add_task("solve", total=1.0, dofs=dofs, step=0, it=0, rate="",
-                                        per_it="")
-
-    def update(self, t: float, step: int, iterations: int, timings: Timings,
-               total_iterations: int) -> None:
-        if self._bar is None:
-            return
-        rate = step / max(time.perf_counter() - self._t0, 1e-9)
-        n = max(total_iterations, 1)
-        per_it = (f"asm {(timings.assembly_s + timings.residual_s) / n:.2f} "
-                  f"lin {timings.linear_solve_s / n:.2f} s/it")
-        self._bar.update(self._task, completed=t, step=step, it=iterations,
-                         rate=f"{rate:.1f} step/s", per_it=per_it)
-
-    def close(self) -> None:
-        if self._bar is not None:
-            self._bar.stop()
-
-
 def predicted_converged(norms: list[float], tol: float) -> bool:
     """Whether the next residual norm, from the quadratic rate r_k+1 = C r_k^2 with C fitted
-    to the last two norms, is below tol / 10. A wrong guess costs one tangent evaluation
-    after the trial (the tangent is then assembled at the accepted iterate); a right one saves
-    the tangent at the converged state (5-step cylinder, 1638 DOFs: 15 tangent + 2 residual
-    evaluations -> 13 + 4)."""
+    to the last two norms, is below tol / 10. A right guess saves the tangent at the converged
+    state; a wrong one costs one tangent evaluation (docs/fea.md, solver notes)."""
     if len(norms) < 2 or not norms[-2] > 0.0 or not norms[-1] < norms[-2]:
         return False
     rate = norms[-1] / norms[-2] ** 2
@@ -450,9 +430,7 @@ def predicted_converged(norms: list[float], tol: float) -> bool:
 def extrapolate(history: list[tuple[float, np.ndarray]], t: float,
                 slope0: np.ndarray | None = None) -> np.ndarray:
     """Predictor at load factor t: the Lagrange polynomial through the converged states given
-    (up to four: cubic; from two: the linear extrapolation used before). On the 5-step
-    cylinder (1638 DOFs) linear took 15 Newton iterations, quadratic 13, cubic 12: the first
-    residual of a step fell from ~5e-4 to ~5e-5. With two states, the first at t = 0, and
+    (up to four: cubic; docs/fea.md compares the orders). With two states, the first at t = 0, and
     ``slope0`` (dx/dt at t = 0, the linear solution per unit load), the quadratic through both
     states with that initial slope."""
     if slope0 is not None and len(history) == 2 and history[0][0] == 0.0:
@@ -467,13 +445,3 @@ def extrapolate(history: list[tuple[float, np.ndarray]], t: float,
                 w *= (t - tj) / (ti - tj)
         out += w * xi
     return out
-
-
-def solve_problem(
-    problem: Problem,
-    *,
-    progress: bool = True,
-    on_step: Callable[[StepResult], None] | None = None,
-) -> Solution:
-    """See ``fea.problem.solve``."""
-    return NewtonSolver(problem, progress).run(on_step)

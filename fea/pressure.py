@@ -125,10 +125,22 @@ def facet_basis(region: Region, boundary: str, basis_u: skfem.CellBasis) -> skfe
     )
 
 
-def cavity_volume(
+def enclosed_volume(
     region: Region, boundary: str, u: np.ndarray | None, basis_u: skfem.CellBasis
 ) -> float:
-    """Volume enclosed by ``boundary`` on x = X + u (see the module docstring for closures)."""
+    """Volume (mm^3) enclosed by a boundary surface on the deformed configuration x = X + u
+    (``u=None``: undeformed), by the divergence theorem with n the solid's outward normal (so
+    the cavity's outward normal is -n):
+
+    * 3D: V = -1/3 integral x . n da, closed by symmetry planes through the origin;
+    * plane strain: A = -1/2 integral x . n da (mm^2 per unit thickness), closed by symmetry
+      lines through the origin;
+    * axisymmetric (full 360 degrees): V = -integral pi r^2 n_r ds over the meridian, closed by
+      the axis and any planes z = const.
+
+    The closing planes contribute nothing (x . n = 0, resp. n_r = 0 or r = 0 there). Tested on
+    a ball, a quarter disc and a hemisphere, and against integral J dV on deformed meshes.
+    """
     pd = point_data(facet_basis(region, boundary, basis_u), region.analysis)
     if u is None:
         u = np.zeros(basis_u.N)

@@ -1,15 +1,15 @@
-"""The solver's public API: problem definition dataclasses, ``solve`` and ``enclosed_volume``.
+"""The physics of a solve as data: region, materials, supports, loads, formulation.
 
-This module is the contract between the solver core and the case files (``fea.case`` /
-``fea.run``). Units: mm, N, MPa (= N/mm^2). Loads and prescribed displacements are ramped
-linearly with a load factor from 0 to 1 (see ``fea.newton`` for the load stepping).
+No behaviour lives here (``fea.solve`` solves, ``fea.job`` holds the job controls: load
+steps, tolerances, linear solver, output), so every solver module may import these types
+without a cycle. Units: mm, N, MPa (= N/mm^2), rad. Loads and prescribed displacements are
+ramped linearly with a load factor from 0 to 1.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 
@@ -17,6 +17,8 @@ from fea.materials import Material
 
 if TYPE_CHECKING:  # scikit-fem is imported by the solver itself, so `import fea` stays fast
     import skfem
+
+    from fea.job import Job
 
 Analysis = Literal["3d", "plane_strain", "axisymmetric"]
 
@@ -76,16 +78,19 @@ class Pressure:
 
 @dataclass
 class VolumeControl:
-    """Prescribe the cavity volume enclosed by ``boundary`` (ramped from the initial to
-    ``target_volume_mm3``); the cavity pressure becomes an unknown (so an inflation can pass a
-    pressure maximum)."""
+    """Prescribe the cavity volume enclosed by ``boundary`` (ramped from the undeformed volume
+    V0 to ``target_volume_mm3``, or to ``target_volume_ratio * V0``: give one); the cavity
+    pressure becomes an unknown (so an inflation can pass a pressure maximum)."""
 
     boundary: str
-    target_volume_mm3: float
+    target_volume_mm3: float | None = None
+    target_volume_ratio: float | None = None
 
 
 @dataclass
 class Problem:
+    """What is solved: the physics and its discretisation, no job controls (``fea.job.Job``)."""
+
     region: Region
     materials: dict[str, Material]  # subdomain name -> material; "*" means all elements
     constraints: list[Fixed | Rotation] = field(default_factory=list)
@@ -93,13 +98,9 @@ class Problem:
     volume_control: VolumeControl | None = None
     # auto: mixed if any material is incompressible
     formulation: Literal["auto", "mixed", "displacement"] = "auto"
-    steps: int = 10  # initial number of equal load steps
-    max_newton_iterations: int = 25
-    tolerance: float = 1e-8  # relative to the load's scale (||f_ext|| of the step)
-    linear_solver: Literal["auto", "pardiso", "superlu"] = "auto"
-    # extension of the contract: cell quadrature intorder (None: 2 for tets = 4 points, 4 for
-    # triangles); tets with curved interior edges pass the patch test exactly only with >= 3
-    # (use 5: scikit-fem's 3 and 4 rules have negative weights)
+    # cell quadrature intorder (None: 2 for tets = 4 points, 4 for triangles); tets with
+    # curved interior edges pass the patch test exactly only with >= 3 (use 5: scikit-fem's
+    # 3 and 4 rules have negative weights)
     quadrature_order: int | None = None
 
 
@@ -113,6 +114,7 @@ class StepResult:
     reactions: dict[str, np.ndarray]  # per constrained boundary: force (N), moment (N*mm)
     u: np.ndarray  # displacement dofs (copy)
     p: np.ndarray | None  # pressure dofs (mixed) or None
+    extra: dict[str, Any] = field(default_factory=dict)  # per-step data of add-ons (rigid...)
 
 
 @dataclass
@@ -128,40 +130,4 @@ class Solution:
     wall_s: float
     timings: dict[str, float]  # "assembly_s", "linear_solve_s", "residual_s", per whole solve
     newton_iterations_total: int
-
-
-def solve(
-    problem: Problem,
-    *,
-    progress: bool = True,
-    on_step: Callable[[StepResult], None] | None = None,
-) -> Solution:
-    """Solve ``problem`` by Newton-Raphson with adaptive load stepping (see ``fea.newton``).
-
-    Never raises on a failed solve: returns ``converged=False`` with ``message`` and the
-    converged steps. Bad problem definitions raise ``ValueError`` before any assembly.
-    """
-    from fea.newton import solve_problem
-
-    return solve_problem(problem, progress=progress, on_step=on_step)
-
-
-def enclosed_volume(
-    region: Region, boundary: str, u: np.ndarray | None, basis_u: skfem.CellBasis
-) -> float:
-    """Volume (mm^3) enclosed by a boundary surface on the deformed configuration x = X + u
-    (``u=None``: undeformed), by the divergence theorem with n the solid's outward normal (so
-    the cavity's outward normal is -n):
-
-    * 3D: V = -1/3 integral x . n da, closed by symmetry planes through the origin;
-    * plane strain: A = -1/2 integral x . n da (mm^2 per unit thickness), closed by symmetry
-      lines through the origin;
-    * axisymmetric (full 360 degrees): V = -integral pi r^2 n_r ds over the meridian, closed by
-      the axis and any planes z = const.
-
-    The closing planes contribute nothing (x . n = 0, resp. n_r = 0 or r = 0 there). Tested on
-    a ball, a quarter disc and a hemisphere, and against integral J dV on deformed meshes.
-    """
-    from fea.pressure import cavity_volume
-
-    return cavity_volume(region, boundary, u, basis_u)
+    job: Job | None = None  # the job controls it was solved with

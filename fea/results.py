@@ -9,22 +9,28 @@ projection onto the continuous P2 (P1 for linear meshes) space, with a quadratur
 2p that integrates the mass matrix exactly on straight elements (tetrahedra: order 4;
 DESIGN.md's negative weights are harmless here: the projection only needs that exactness).
 
-Files (``write_results``): ``step_###.vtu`` per step (meshio, VTK quadratic cells; scikit-fem's
-P2 node order is VTK's, see ``fea.mesh_io``), ``results.pvd`` (ParaView time series, time =
-load factor), ``summary.json`` and ``deformed.png`` (pyvista off-screen, deformed shape
-colored by von Mises).
+Files: ``step_###.vtu`` per converged step, written as the step converges (:class:`StepWriter`;
+meshio, VTK quadratic cells; scikit-fem's P2 node order is VTK's, see ``fea.mesh_io``),
+``results.pvd`` (ParaView time series, time = load factor, rewritten with each step),
+``summary.json`` (:func:`write_summary`, atomically replaced) and ``deformed.png``
+(:func:`render_png`, pyvista off-screen, deformed shape colored by von Mises).
+
+The field functions take any object with ``problem``, ``basis_u`` and ``basis_p`` (a
+:class:`fea.problem.Solution`, or the writer's own view while the solve runs).
 """
 
 from __future__ import annotations
 
 import json
+import os
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from fea.problem import Solution, StepResult
+from fea.problem import Problem, Solution, StepResult
 
 #: meshio cell type of each scikit-fem mesh class name.
 _CELL_TYPES = {"MeshTet2": "tetra10", "MeshTet1": "tetra", "MeshTri2": "triangle6",
@@ -46,7 +52,7 @@ class NodalProjector:
     diag: np.ndarray
 
     @classmethod
-    def for_solution(cls, solution: Solution) -> NodalProjector:
+    def for_solution(cls, solution: Solution | _View) -> NodalProjector:
         import skfem
 
         mesh = solution.basis_u.mesh
@@ -173,99 +179,124 @@ def _write_pvd(path: Path, entries: list[tuple[float, str]]) -> None:
 
 
 def render_png(vtu_path: Path, png_path: Path, dim: int) -> Path:
-    """Off-screen picture of the deformed shape colored by von Mises (pyvista)."""
+    """Off-screen picture of the deformed shape colored by von Mises (pyvista).
+
+    VTK's warnings (the "bad X server connection" of a headless host) are switched off for
+    the render and stderr's file descriptor is muted while the window exists: VTK prints
+    some of them from C++ straight to fd 2, past any Python-level redirect.
+    """
     import pyvista as pv
     import vtk
 
-    vtk.vtkObject.GlobalWarningDisplayOff()  # "bad X server connection" etc. on headless hosts
+    vtk.vtkObject.GlobalWarningDisplayOff()
     grid = pv.read(str(vtu_path))
     warped = grid.warp_by_vector("displacement_mm", factor=1.0)
     surface = warped.extract_surface(algorithm="dataset_surface", nonlinear_subdivision=3)
-    plotter = pv.Plotter(off_screen=True, window_size=(1000, 800))
-    plotter.add_mesh(
-        surface,
-        scalars="von_mises_mpa",
-        cmap="viridis",
-        show_edges=False,
-        scalar_bar_args={"title": "von Mises (MPa)"},
-    )
-    outline = grid.extract_surface(algorithm="dataset_surface").extract_feature_edges()
-    plotter.add_mesh(outline, color="grey", line_width=1, opacity=0.5)
-    if dim == 2:
-        plotter.view_xy()
-    else:
-        # from the negative octant: the symmetry planes (cut faces) show the through-wall
-        # gradient, which the outer surface alone would hide
-        plotter.view_vector((-1.0, -1.3, -0.8), viewup=(0.0, 0.0, 1.0))
-    plotter.add_text("deformed (grey: undeformed edges)", font_size=10)
-    plotter.screenshot(str(png_path))
-    plotter.close()
+    with _MutedStderr():
+        plotter = pv.Plotter(off_screen=True, window_size=(1000, 800))
+        plotter.add_mesh(
+            surface,
+            scalars="von_mises_mpa",
+            cmap="viridis",
+            show_edges=False,
+            scalar_bar_args={"title": "von Mises (MPa)"},
+        )
+        outline = grid.extract_surface(algorithm="dataset_surface").extract_feature_edges()
+        plotter.add_mesh(outline, color="grey", line_width=1, opacity=0.5)
+        if dim == 2:
+            plotter.view_xy()
+        else:
+            # from the negative octant: the symmetry planes (cut faces) show the through-wall
+            # gradient, which the outer surface alone would hide
+            plotter.view_vector((-1.0, -1.3, -0.8), viewup=(0.0, 0.0, 1.0))
+        plotter.add_text("deformed (grey: undeformed edges)", font_size=10)
+        plotter.screenshot(str(png_path))
+        plotter.close()
     return png_path
 
 
-def write_results(
-    solution: Solution,
-    out_dir: str | Path,
-    summary: dict[str, Any],
-    every_step: bool = True,
-    vtu: bool = True,
-    png: bool = True,
-    progress: bool = False,
-) -> dict[str, Any]:
-    """Write VTU per step (or the last), the PVD series, ``summary.json`` and the PNG.
+class _MutedStderr:
+    """Point file descriptor 2 at /dev/null for the block (C++ libraries write there)."""
 
-    ``progress``: a rich progress bar on stderr (steps written, rate).
+    def __enter__(self) -> None:
+        import sys
 
-    Returns ``{"files": [...], "png_error": str | None}``; a failing render (no GL runtime)
-    is reported, not raised, so the numbers are never lost to a missing display stack.
+        sys.stderr.flush()
+        self._saved = os.dup(2)
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, 2)
+        os.close(devnull)
+
+    def __exit__(self, *exc: object) -> None:
+        os.dup2(self._saved, 2)
+        os.close(self._saved)
+
+
+@dataclass
+class _View:
+    """What the field functions need of a solution, available before the solve ends."""
+
+    problem: Problem
+    basis_u: Any
+    basis_p: Any | None
+
+
+class StepWriter:
+    """Writes each converged step's VTU (and the PVD series) as soon as it converges.
+
+    ``every_step=False`` keeps only the newest VTU (the previous one is removed). The files
+    written so far are in :attr:`files`.
     """
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    files: list[str] = []
-    png_error = None
-    numbered = list(enumerate(solution.steps, start=1))
-    steps = numbered if every_step else numbered[-1:]
-    if vtu and steps:
-        from rich.console import Console
-        from rich.progress import (
-            BarColumn,
-            MofNCompleteColumn,
-            Progress,
-            TextColumn,
-            TimeElapsedColumn,
-        )
 
-        projector = NodalProjector.for_solution(solution)
-        entries = []
-        bar = Progress(TextColumn("write VTU"), BarColumn(), MofNCompleteColumn(),
-                       TimeElapsedColumn(), console=Console(stderr=True),
-                       disable=not progress, transient=True)
-        with bar:
-            task = bar.add_task("vtu", total=len(steps))
-            for index, step in steps:
-                name = f"step_{index:03d}.vtu"
-                to_meshio(solution, nodal_fields(solution, projector, step)).write(out / name)
-                entries.append((step.load_factor, name))
-                files.append(str(out / name))
-                bar.advance(task)
-        _write_pvd(out / "results.pvd", entries)
-        files.append(str(out / "results.pvd"))
-        if png:
-            try:
-                dim = solution.basis_u.mesh.dim()
-                files.append(str(render_png(out / entries[-1][1], out / "deformed.png", dim)))
-            except Exception as exc:  # rendering stacks fail in many ways; keep the run
-                png_error = f"{type(exc).__name__}: {exc}"
-    summary_path = out / "summary.json"
-    files.append(str(summary_path))
-    write_summary(summary_path, {**summary, "files": files})
-    return {"files": files, "png_error": png_error}
+    def __init__(self, problem: Problem, basis_u: Any, basis_p: Any | None,
+                 out_dir: str | Path, every_step: bool = True,
+                 progress: Callable[..., None] | None = None) -> None:
+        self.view = _View(problem, basis_u, basis_p)
+        self.out = Path(out_dir)
+        self.out.mkdir(parents=True, exist_ok=True)
+        self.every_step = every_step
+        self.progress = progress
+        self._projector: NodalProjector | None = None
+        self.entries: list[tuple[float, str]] = []
+        self.count = 0
+
+    def write(self, step: StepResult) -> Path:
+        """Write ``step`` as ``step_###.vtu`` (### counts converged steps from 1)."""
+        if self._projector is None:
+            self._projector = NodalProjector.for_solution(self.view)
+        self.count += 1
+        name = f"step_{self.count:03d}.vtu"
+        path = self.out / name
+        tmp = path.with_name(f".{name}.tmp.vtu")
+        to_meshio(self.view, nodal_fields(self.view, self._projector, step)).write(tmp)
+        os.replace(tmp, path)  # a stopped run never leaves a half-written step
+        if not self.every_step and self.entries:
+            (self.out / self.entries[-1][1]).unlink(missing_ok=True)
+            self.entries = []
+        self.entries.append((step.load_factor, name))
+        _write_pvd(self.out / "results.pvd", self.entries)
+        if self.progress is not None:
+            self.progress("vtu", self.count, None, name)
+        return path
+
+    @property
+    def files(self) -> list[str]:
+        names = [str(self.out / name) for _, name in self.entries]
+        return [*names, str(self.out / "results.pvd")] if names else []
+
+    @property
+    def last(self) -> Path | None:
+        return self.out / self.entries[-1][1] if self.entries else None
 
 
 def write_summary(path: Path, summary: dict[str, Any]) -> None:
-    """The run's summary as strict JSON (numpy values converted, non-finite -> null)."""
+    """The run's summary as strict JSON (numpy values converted, non-finite -> null), replaced
+    atomically so a reader (or a stopped run) never sees half a file."""
     clean = {k: v for k, v in summary.items() if not k.startswith("_")}
-    Path(path).write_text(json.dumps(_jsonable(clean), indent=2), encoding="utf-8")
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_text(json.dumps(_jsonable(clean), indent=2), encoding="utf-8")
+    os.replace(tmp, path)
 
 
 def _jsonable(value: Any) -> Any:

@@ -81,6 +81,7 @@ class _CellTerms:
     r_u: np.ndarray | None
     r_p: np.ndarray | None
     data: np.ndarray | None
+    max_det_f: float = float("nan")
 
 
 @dataclass
@@ -95,6 +96,7 @@ class Evaluation:
     volumes: dict[str, float]
     surface_data: np.ndarray | None = None  # the surface terms alone (if keep_surface_data)
     external: np.ndarray | None = None  # f_ext on the u dofs (pressure loads)
+    max_det_f: float = float("nan")  # largest J at a quadrature point
 
 
 def _elements(mesh: skfem.Mesh) -> tuple[skfem.Element, skfem.Element]:
@@ -148,15 +150,6 @@ def validate(problem: Problem) -> None:
         raise ValueError(
             f"region.analysis = {region.analysis!r} is not allowed for a {dim}D mesh"
         )
-    if not isinstance(problem.steps, int) or problem.steps < 1:
-        raise ValueError(f"steps = {problem.steps!r} is not allowed: an integer >= 1")
-    if not isinstance(problem.max_newton_iterations, int) or problem.max_newton_iterations < 1:
-        raise ValueError(
-            f"max_newton_iterations = {problem.max_newton_iterations!r} is not allowed: an "
-            "integer >= 1"
-        )
-    if not (np.isfinite(problem.tolerance) and 0.0 < problem.tolerance < 1.0):
-        raise ValueError(f"tolerance = {problem.tolerance!r} is not allowed: in (0, 1)")
     q = problem.quadrature_order
     if q is not None and (not isinstance(q, int) or not 1 <= q <= 10):
         raise ValueError(f"quadrature_order = {q!r} is not allowed: None or an integer 1..10")
@@ -164,11 +157,6 @@ def validate(problem: Problem) -> None:
         raise ValueError(
             f"formulation = {problem.formulation!r} is not allowed: 'auto', 'mixed' or "
             "'displacement'"
-        )
-    if problem.linear_solver not in ("auto", "pardiso", "superlu"):
-        raise ValueError(
-            f"linear_solver = {problem.linear_solver!r} is not allowed: 'auto', 'pardiso' or "
-            "'superlu'"
         )
     _check_tags(region)
     names = set()
@@ -199,6 +187,17 @@ def validate(problem: Problem) -> None:
                 "Pressure load"
             )
         _check_surface(region, vc.boundary, "volume_control.boundary")
+        if (vc.target_volume_mm3 is None) == (vc.target_volume_ratio is None):
+            raise ValueError(
+                "volume_control is not allowed: give exactly one of target_volume_mm3 and "
+                "target_volume_ratio"
+            )
+        ratio = vc.target_volume_ratio
+        if ratio is not None and not (np.isfinite(ratio) and ratio > 0.0):
+            raise ValueError(
+                f"volume_control.target_volume_ratio = {ratio!r} is not allowed: a finite "
+                "number > 0"
+            )
     for i, c in enumerate(problem.constraints):
         if not isinstance(c, Fixed | Rotation):
             raise ValueError(f"constraints[{i}] = {c!r} is not allowed: Fixed or Rotation")
@@ -263,7 +262,10 @@ class System:
             pd = point_data(facet_basis(region, self.vc.boundary, self.basis_u), self.analysis)
             self.surfaces[self.vc.boundary] = pd
             v0 = surface_terms(pd, np.zeros(self.n_u), self.analysis, False, False).volume
-            self.ramp = VolumeRamp(v0, float(self.vc.target_volume_mm3))
+            target = self.vc.target_volume_mm3
+            if self.vc.target_volume_ratio is not None:
+                target = self.vc.target_volume_ratio * v0
+            self.ramp = VolumeRamp(v0, float(target))
             self.n_vc = 1
         self.n = self.n_u + self.n_p + self.n_vc
         self.pattern = self._build_pattern()
@@ -420,7 +422,7 @@ class System:
                     values += [K_up, K_up.transpose(0, 2, 1), K_pp]
             data = self.pattern.partial_data(ch.positions, values, self.data_size,
                                              work_array(ch.work, "values", ch.positions.shape))
-        return _CellTerms(min_det_f, ch.e0 + worst, r_u, r_p, data)
+        return _CellTerms(min_det_f, ch.e0 + worst, r_u, r_p, data, float(J.max()))
 
     def evaluate(self, x: np.ndarray, load_factor: float, tangent: bool) -> Evaluation:
         """Residual (and tangent values) at x; ``min_det_f <= 0`` flags an inverted element."""
@@ -470,4 +472,5 @@ class System:
                                                          self.data_size)
                 data += surface_data
         return Evaluation(residual, data, bad.min_det_f, bad.worst, float(np.linalg.norm(f_ext)),
-                          volumes, surface_data if self.keep_surface_data else None, f_ext)
+                          volumes, surface_data if self.keep_surface_data else None, f_ext,
+                          max(t.max_det_f for t in parts))

@@ -225,6 +225,6 @@ def plot_fit(fit: YeohFit, data: TestData, png: str | Path) -> Path:
     ax.grid(alpha=0.3)
     fig.tight_layout()
     png.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(png)
+    fig.savefig(png, format="png")  # exactly this path (no suffix appended)
     plt.close(fig)
     return png

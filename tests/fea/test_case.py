@@ -9,8 +9,10 @@ from pathlib import Path
 import pytest
 
 import fea
-from fea.case import build_materials, load_case, parse_case
+from fea.case import build_materials
 from fea.materials import LinearElasticMaterial, YeohMaterial
+from validation.cli.fea import case_from_dict as parse_case
+from validation.cli.fea import load_case
 
 EXAMPLES = Path(fea.__file__).parent / "examples"
 
@@ -146,7 +148,7 @@ def test_mesh_case_with_cavities_constraints_and_subdomains(tmp_path):
         build_materials(case.material, ["silicone"])
     bad = copy.deepcopy(data)
     bad["constraint"][1]["axis"] = [0, 0, 0]
-    assert "constraint.1.axis = [0.0, 0.0, 0.0] is not allowed" in _error(bad)
+    assert "constraint[1].axis = [0.0, 0.0, 0.0] is not allowed" in _error(bad)
     bad = copy.deepcopy(data)
     bad["load"]["cavity_pressure_kpa"] = 3.0
     assert "load.cavity_pressure_kpa = 3.0 is not allowed" in _error(bad)

@@ -38,7 +38,7 @@ def test_run_json_in_process(tmp_path, capsys):
         assert key in result
     last = result["steps"][-1]
     assert set(last) >= {"pressure_kpa", "inner_radius_mm", "newton_iterations"}
-    assert last["pressure_kpa"] == pytest.approx(9.53)
+    assert last["pressure_kpa"]["inner"] == pytest.approx(9.53)
     assert result["error_vs_closed_form"]["rel_error_of_stretch_minus_1"] < 1e-2
     assert all(Path(f).is_file() for f in result["files"])
 

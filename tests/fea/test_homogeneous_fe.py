@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
+from fea import Fixed, Job, Problem, solve
 from fea.materials import YeohMaterial
-from fea.problem import Fixed, Problem, solve
 from tests.fea._core_meshes import box_region
 
 C10, C20, C30 = 0.011, 0.0002, 3.0e-6
@@ -45,7 +45,7 @@ def _block_problem(mode: str, lam: float, dim: int = 3, material=MAT, steps: int
         cons.append(Fixed("y1", (1,), lam - 1.0))
     if mode == "pure_shear" and dim == 3:
         cons.append(Fixed("y1", (1,)))  # l2 = 1; in plane strain l3 = 1 is built in
-    return Problem(region, {"*": material}, cons, steps=steps)
+    return Problem(region, {"*": material}, cons), Job(steps=steps)
 
 
 @pytest.mark.parametrize(
@@ -53,7 +53,7 @@ def _block_problem(mode: str, lam: float, dim: int = 3, material=MAT, steps: int
     [("uniaxial", 1.8), ("uniaxial", 0.7), ("equibiaxial", 1.4), ("pure_shear", 1.6)],
 )
 def test_block_nominal_stress_and_pressure_3d(mode, lam):
-    sol = solve(_block_problem(mode, lam), progress=False)
+    sol = solve(*_block_problem(mode, lam))
     assert sol.converged, sol.message
     P_ref, p_ref = _closed_form(mode, lam)
     last = sol.steps[-1]
@@ -71,7 +71,7 @@ def test_block_nominal_stress_and_pressure_3d(mode, lam):
 
 def test_plane_strain_pure_shear():
     lam = 1.5
-    sol = solve(_block_problem("pure_shear", lam, dim=2), progress=False)
+    sol = solve(*_block_problem("pure_shear", lam, dim=2))
     assert sol.converged, sol.message
     P_ref, _p_ref = _closed_form("pure_shear", lam)
     # plane strain: the traction-free direction is y (l^-1), the out-of-plane l3 = 1
@@ -87,7 +87,7 @@ def test_plane_strain_pure_shear():
 def test_small_strain_limits(mode, modulus):
     """E = 6 C10 (uniaxial), E/(1-nu) = 12 C10, E/(1-nu^2) = 8 C10 with nu = 1/2."""
     eps = 1e-6
-    sol = solve(_block_problem(mode, 1 + eps, steps=1), progress=False)
+    sol = solve(*_block_problem(mode, 1 + eps, steps=1))
     assert sol.converged
     assert sol.steps[-1].reactions["x1"][0] / eps == pytest.approx(modulus * C10, rel=1e-4)
 
@@ -107,7 +107,7 @@ def test_compressible_uniaxial_against_scalar_energy():
     h = 1e-6
     s = brentq(lambda s: (w(lam, s + h) - w(lam, s - h)) / (2 * h), 0.5, 1.0, xtol=1e-15)
     P11 = (w(lam + h, s) - w(lam - h, s)) / (2 * h)
-    sol = solve(_block_problem("uniaxial", lam, material=mat), progress=False)
+    sol = solve(*_block_problem("uniaxial", lam, material=mat))
     assert sol.converged and sol.steps[-1].p is None  # auto -> displacement formulation
     assert sol.steps[-1].reactions["x1"][0] == pytest.approx(P11, rel=1e-6)
     u = sol.steps[-1].u
@@ -121,8 +121,8 @@ def test_linear_elastic_material_small_strain_limit():
     from fea.materials import LinearElasticMaterial
 
     E, nu, eps = 2.0e5, 0.3, 1e-6
-    sol = solve(_block_problem("uniaxial", 1 + eps, material=LinearElasticMaterial(E, nu),
-                               steps=1), progress=False)
+    sol = solve(*_block_problem("uniaxial", 1 + eps, material=LinearElasticMaterial(E, nu),
+                                steps=1))
     assert sol.converged, sol.message
     assert sol.steps[-1].reactions["x1"][0] / eps == pytest.approx(E, rel=1e-5)
     u, X = sol.steps[-1].u, sol.basis_u.doflocs
@@ -143,7 +143,7 @@ def test_two_materials_in_series_by_subdomain():
     total = 0.5
     cons = [Fixed("x0", (0,)), Fixed("x1", (0,), total), Fixed("y0", (1,)), Fixed("y1", (1,)),
             Fixed("z0", (2,)), Fixed("z1", (2,))]
-    sol = solve(Problem(region, {"soft": soft, "hard": hard}, cons, steps=3), progress=False)
+    sol = solve(Problem(region, {"soft": soft, "hard": hard}, cons), Job(steps=3))
     assert sol.converged, sol.message
 
     def stress(m: YeohMaterial, lam: float, h: float = 1e-6) -> float:

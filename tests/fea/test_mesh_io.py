@@ -14,8 +14,8 @@ import pytest
 import skfem
 from skfem.refdom import RefTet
 
-from fea.geometries import gmsh_session
 from fea.mesh_io import GMSH_TO_SKFEM, read_msh, skfem_cells_from_gmsh
+from geometry.solids import gmsh_session
 
 
 def _two_boxes(path, order=2):
@@ -131,7 +131,7 @@ def test_boundaries_by_vertices(fixture):
 
 
 def test_curved_facets_are_found_by_vertices_where_midpoints_miss(tmp_path):
-    from fea.geometries import thick_sphere
+    from geometry.verification import thick_sphere
 
     region = read_msh(thick_sphere(tmp_path / "s.msh", 5.0, 10.0, size_mm=2.5))
     m = region.mesh
@@ -148,7 +148,7 @@ def test_curved_facets_are_found_by_vertices_where_midpoints_miss(tmp_path):
 
 
 def test_triangle6_quarter_ring(tmp_path):
-    from fea.geometries import thick_cylinder
+    from geometry.verification import thick_cylinder
 
     region = read_msh(thick_cylinder(tmp_path / "c.msh", 5.0, 10.0, size_mm=1.0))
     m = region.mesh
@@ -169,7 +169,7 @@ def test_triangle6_quarter_ring(tmp_path):
 
 
 def test_axisymmetric_and_bad_analysis(tmp_path):
-    from fea.geometries import block
+    from geometry.verification import block
 
     path = block(tmp_path / "b.msh", (1.0, 2.0), size_mm=0.5)
     assert read_msh(path, analysis="axisymmetric").analysis == "axisymmetric"

@@ -6,21 +6,21 @@ import numpy as np
 import pytest
 import skfem
 
+from fea import Fixed, Job, Pressure, Problem, Region, Rotation, VolumeControl, solve
 from fea.constraints import rotation_matrix
 from fea.linear_solver import pardiso_available
 from fea.materials import YeohMaterial
 from fea.newton import NewtonSolver
-from fea.problem import Fixed, Pressure, Problem, Region, Rotation, VolumeControl, solve
 from tests.fea._core_meshes import box_region, ring_region, tag_facets
 
 SOFT = YeohMaterial(0.011, 0.0002)
 COMPRESSIBLE = YeohMaterial(0.011, 0.0002, bulk_modulus_mpa=0.1)
 
 
-def _uniaxial(lam: float, material=SOFT, **kw) -> Problem:
+def _uniaxial(lam: float, material=SOFT, **job) -> tuple[Problem, Job]:
     cons = [Fixed("x0", (0,)), Fixed("y0", (1,)), Fixed("z0", (2,)),
             Fixed("x1", (0,), lam - 1.0)]
-    return Problem(box_region(1), {"*": material}, cons, **kw)
+    return Problem(box_region(1), {"*": material}, cons), Job(**job)
 
 
 @pytest.mark.parametrize(
@@ -28,33 +28,45 @@ def _uniaxial(lam: float, material=SOFT, **kw) -> Problem:
     [
         (dict(steps=0), "steps = 0"),
         (dict(tolerance=0.0), "tolerance = 0.0"),
+        (dict(max_newton_iterations=0), "max_newton_iterations = 0"),
+        (dict(linear_solver="mumps"), "linear_solver = 'mumps'"),
+        (dict(det_f_range=(1.5, 2.0)), "det_f_range = \\(1.5, 2.0\\)"),
+    ],
+)
+def test_bad_job_controls_raise_naming_the_field(change, match):
+    with pytest.raises(ValueError, match=match):
+        Job(**change)
+
+
+@pytest.mark.parametrize(
+    ("change", "match"),
+    [
         (dict(formulation="displacement"), "formulation = 'displacement' is not allowed"),
         (dict(constraints=[Fixed("nowhere", (0,))]), "constraints\\[0\\].boundary = 'nowhere'"),
         (dict(constraints=[Fixed("x0", (3,))]), "constraints\\[0\\].components = \\(3,\\)"),
         (dict(loads=[Pressure("top", 0.01)]), "loads\\[0\\].boundary = 'top'"),
         (dict(volume_control=VolumeControl("x7", 1.0)), "volume_control.boundary = 'x7'"),
         (dict(materials={"gel": SOFT}), "materials key 'gel'"),
-        (dict(linear_solver="mumps"), "linear_solver = 'mumps'"),
     ],
 )
 def test_bad_problem_definitions_raise_before_assembly(change, match):
-    problem = _uniaxial(1.2)
+    problem, _ = _uniaxial(1.2)
     for key, value in change.items():
         setattr(problem, key, value)
     with pytest.raises(ValueError, match=match):
-        solve(problem, progress=False)
+        solve(problem)
 
 
 def test_rotation_not_allowed_in_axisymmetry():
     region = ring_region(5.0, 10.0, 1, 2, "axisymmetric")
     problem = Problem(region, {"*": SOFT}, [Rotation("z0", (0, 0, 1), (0, 0, 0), 0.1)])
     with pytest.raises(ValueError, match="Rotation is not allowed in an axisymmetric"):
-        solve(problem, progress=False)
+        solve(problem)
 
 
 def test_quadratic_convergence_and_on_step_callback():
     seen = []
-    sol = solve(_uniaxial(2.0, steps=3), progress=False, on_step=seen.append)
+    sol = solve(*_uniaxial(2.0, steps=3), on_step=seen.append)
     assert sol.converged and sol.message == "converged"
     assert [s.load_factor for s in seen] == pytest.approx([1 / 3, 2 / 3, 1.0])
     assert sol.newton_iterations_total == sum(s.newton_iterations for s in sol.steps)
@@ -73,8 +85,8 @@ def test_tolerance_is_relative_so_units_do_not_matter():
     sols = []
     for scale in (1.0, 1e6):
         mat = YeohMaterial(0.011 * scale, 0.0002 * scale)
-        sols.append(solve(Problem(region, {"*": mat}, cons, [Pressure("inner", 0.008 * scale)],
-                                  steps=3), progress=False))
+        sols.append(solve(Problem(region, {"*": mat}, cons, [Pressure("inner", 0.008 * scale)]),
+                          Job(steps=3)))
     a, b = sols
     assert [s.newton_iterations for s in a.steps] == [s.newton_iterations for s in b.steps]
     assert np.allclose(a.steps[-1].u, b.steps[-1].u, rtol=1e-7, atol=1e-9)
@@ -82,7 +94,7 @@ def test_tolerance_is_relative_so_units_do_not_matter():
 
 
 def test_inverted_element_is_detected_with_a_clear_message():
-    solver = NewtonSolver(_uniaxial(1.5), progress=False)
+    solver = NewtonSolver(*_uniaxial(1.5))
     s = solver.system
     x = np.zeros(s.n)
     x[: s.n_u] = -2.0 * s.basis_u.doflocs[np.arange(s.n_u) % 3, np.arange(s.n_u)]
@@ -94,8 +106,7 @@ def test_inverted_element_is_detected_with_a_clear_message():
 
 def test_failed_solve_keeps_last_converged_steps_and_says_why():
     """Compressing a block beyond zero length cannot converge past load factor ~1/1.2."""
-    problem = _uniaxial(1.0 - 1.2, material=COMPRESSIBLE, steps=4, max_newton_iterations=8)
-    sol = solve(problem, progress=False)
+    sol = solve(*_uniaxial(1.0 - 1.2, material=COMPRESSIBLE, steps=4, max_newton_iterations=8))
     assert not sol.converged
     assert sol.message.startswith("max step cuts (8) reached at load factor")
     assert sol.steps and 0.5 <= sol.steps[-1].load_factor < 1 / 1.2
@@ -107,8 +118,8 @@ def test_adaptive_steps_cut_back_and_still_reach_the_load():
     """Inflation to an inner stretch ~ 2.2 in ONE requested step needs cut-backs."""
     region = ring_region(5.0, 10.0, 2, 4, "plane_strain")
     problem = Problem(region, {"*": SOFT}, [Fixed("x0", (0,)), Fixed("y0", (1,))],
-                      [Pressure("inner", 0.016)], steps=1, max_newton_iterations=5)
-    sol = solve(problem, progress=False)
+                      [Pressure("inner", 0.016)])
+    sol = solve(problem, Job(steps=1, max_newton_iterations=5))
     assert sol.converged, sol.message
     assert len(sol.steps) > 1 and sol.steps[-1].load_factor == 1.0
     la = np.sqrt(4 * sol.steps[-1].cavity_volumes_mm3["inner"] / np.pi) / 5.0
@@ -121,8 +132,8 @@ def test_rigid_rotation_is_exact_and_stress_free(dim):
     angle = np.pi / 3
     region = box_region(1, dim, "3d" if dim == 3 else "plane_strain")
     problem = Problem(region, {"*": SOFT},
-                      [Rotation("x0", (0, 0, 1), (0.0, 0.5, 0.0), angle)], steps=3)
-    sol = solve(problem, progress=False)
+                      [Rotation("x0", (0, 0, 1), (0.0, 0.5, 0.0), angle)])
+    sol = solve(problem, Job(steps=3))
     assert sol.converged, sol.message
     X = sol.basis_u.doflocs - np.array([0.0, 0.5, 0.0])[:dim, None]
     n = X.shape[1]
@@ -138,9 +149,8 @@ def test_bending_rotation_reactions_balance():
     reactions of both faces are in force and moment equilibrium (no other loads)."""
     centre = (1.0, 0.5, 0.5)
     problem = Problem(box_region(2), {"*": COMPRESSIBLE},
-                      [Fixed("x0", (0, 1, 2)), Rotation("x1", (0, 1, 0), centre, np.radians(15))],
-                      steps=3)
-    sol = solve(problem, progress=False)
+                      [Fixed("x0", (0, 1, 2)), Rotation("x1", (0, 1, 0), centre, np.radians(15))])
+    sol = solve(problem, Job(steps=3))
     assert sol.converged, sol.message
     r0, r1 = sol.steps[-1].reactions["x0"], sol.steps[-1].reactions["x1"]
     scale = np.abs(r1[3:]).max()
@@ -157,28 +167,28 @@ def test_pardiso_and_superlu_agree():
     cons = [Fixed("x0", (0,)), Fixed("y0", (1,))]
     sols = {}
     for kind in ("pardiso", "superlu"):
-        sols[kind] = solve(Problem(region, {"*": SOFT}, cons, [Pressure("inner", 0.008)],
-                                   steps=2, linear_solver=kind), progress=False)
+        sols[kind] = solve(Problem(region, {"*": SOFT}, cons, [Pressure("inner", 0.008)]),
+                           Job(steps=2, linear_solver=kind))
     assert sols["pardiso"].linear_solver == "pardiso (symmetric indefinite)"
     assert sols["superlu"].linear_solver == "superlu"
     assert np.allclose(sols["pardiso"].steps[-1].u, sols["superlu"].steps[-1].u, atol=1e-9)
     # an open, non-conservative pressure surface selects the unsymmetric mode
     open_problem = Problem(region, {"*": SOFT}, [Fixed("x0", (0,))],
-                           [Pressure("outer", -0.002)], steps=2)
-    assert solve(open_problem, progress=False).linear_solver == "pardiso (unsymmetric)"
+                           [Pressure("outer", -0.002)])
+    assert solve(open_problem, Job(steps=2)).linear_solver == "pardiso (unsymmetric)"
 
 
 def test_bad_region_tags_are_named():
-    problem = _uniaxial(1.2)
+    problem, _ = _uniaxial(1.2)
     mesh = problem.region.mesh
     interior = np.setdiff1d(np.arange(mesh.nfacets), mesh.boundary_facets())[:3]
     problem.region.boundaries["inside"] = interior
     problem.loads = [Pressure("inside", 0.01)]
     with pytest.raises(ValueError, match=r"loads\[0\].boundary = 'inside'.*interior facets"):
-        solve(problem, progress=False)
+        solve(problem)
     problem.region.boundaries["inside"] = np.array([mesh.nfacets + 5])
     with pytest.raises(ValueError, match=r"region\.boundaries\['inside'\]"):
-        solve(problem, progress=False)
+        solve(problem)
 
 
 def test_auto_falls_back_to_superlu_without_pypardiso(monkeypatch):
@@ -188,7 +198,7 @@ def test_auto_falls_back_to_superlu_without_pypardiso(monkeypatch):
     assert ls.choose_solver("auto") == "superlu"
     with pytest.raises(ValueError, match="linear_solver = 'pardiso' is not allowed here"):
         ls.choose_solver("pardiso")
-    sol = solve(_uniaxial(1.3, steps=1), progress=False)
+    sol = solve(*_uniaxial(1.3, steps=1))
     assert sol.converged and sol.linear_solver == "superlu"
 
 
@@ -209,8 +219,8 @@ def test_stiff_coil_in_silicone(where):
     region.subdomains = {"coil": np.flatnonzero(cx < 2.5 if where == "near the clamp"
                                                 else cx > 6.5)}
     problem = Problem(region, {"*": SOFT, "coil": LinearElasticMaterial(2.0e5, 0.3)},
-                      [Fixed("x0", (0, 1))], [Pressure("outer", -1e-4)], steps=1)
-    sol = solve(problem, progress=False)
+                      [Fixed("x0", (0, 1))], [Pressure("outer", -1e-4)])
+    sol = solve(problem, Job(steps=1))
     assert sol.converged, sol.message
     assert sol.linear_solver == "pardiso (unsymmetric)"
     # the steel's stress round-off (~ eps E per point, whatever its stress) leaves a force
@@ -235,18 +245,18 @@ def test_stiff_inclusion_converges_at_round_off_and_matches_rigid_reference(youn
     region.subdomains = {"stiff": np.flatnonzero(mesh.p[0, mesh.t].mean(axis=0) > 0.5)}
     supports = [Fixed("x0", (0,)), Fixed("y0", (1,))]
     sol = solve(Problem(region, {"*": SOFT, "stiff": LinearElasticMaterial(youngs_mpa, 0.3)},
-                        [*supports, Fixed("x1", (0,), d)], steps=2), progress=False)
+                        [*supports, Fixed("x1", (0,), d)]), Job(steps=2))
     assert sol.converged, sol.message
     if youngs_mpa >= 2.0e6:  # the force criterion alone could not have been met
-        assert max(s.residual_norms[-1] for s in sol.steps) > 10 * sol.problem.tolerance
+        assert max(s.residual_norms[-1] for s in sol.steps) > 10 * sol.job.tolerance
     half = skfem.MeshTri2.from_mesh(skfem.MeshTri.init_tensor(
         np.linspace(0.0, 0.5, n // 2 + 1), np.linspace(0.0, 1.0, n + 1)))
     faces = {"x0": tag_facets(half, lambda x: np.abs(x[0]) < 1e-9),
              "y0": tag_facets(half, lambda x: np.abs(x[1]) < 1e-9),
              "x1": tag_facets(half, lambda x: np.abs(x[0] - 0.5) < 1e-9)}
     ref = solve(Problem(Region(half, faces, {}, "plane_strain"), {"*": SOFT},
-                        [*supports, Fixed("x1", (0,), d), Fixed("x1", (1,), 0.0)], steps=2),
-                progress=False)
+                        [*supports, Fixed("x1", (0,), d), Fixed("x1", (1,), 0.0)]),
+                Job(steps=2))
     assert ref.converged, ref.message
     # the stiff block's compliance: measured 2.3e-6 (reactions) and 5e-6 (displacements,
     # relative to d) at E = 2e5, ten times less at 2e6

@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 import skfem
 
+from fea import Fixed, Job, Problem, Region, solve
 from fea.materials import YeohMaterial
-from fea.problem import Fixed, Problem, Region, solve
 from fea.system import System
 from tests.fea._core_meshes import box_region
 
@@ -77,9 +77,9 @@ def test_homogeneous_stretch_reproduced_exactly_on_distorted_mesh(dim, curved, o
     cons = [Fixed("x0", (0,)), Fixed("y0", (1,)), Fixed("x1", (0,), lam - 1)]
     if dim == 3:
         cons.append(Fixed("z0", (2,)))
-    problem = Problem(region, {"*": YeohMaterial(0.011, 0.0002)}, cons, steps=2,
+    problem = Problem(region, {"*": YeohMaterial(0.011, 0.0002)}, cons,
                       quadrature_order=order)
-    sol = solve(problem, progress=False)
+    sol = solve(problem, Job(steps=2))
     assert sol.converged, sol.message
     u = sol.steps[-1].u
     X = sol.basis_u.doflocs

@@ -6,9 +6,9 @@ import pytest
 import skfem
 from scipy.integrate import quad
 
+from fea import Fixed, Job, Pressure, Problem, Region, enclosed_volume, solve
 from fea.forms import deformation_gradient
 from fea.materials import YeohMaterial
-from fea.problem import Fixed, Pressure, Problem, Region, enclosed_volume, solve
 from fea.system import System
 from tests.fea._core_meshes import ring_region
 
@@ -118,9 +118,8 @@ def test_axisymmetric_sphere_inflation_matches_closed_form():
     p_final = _sphere_pressure(la, A, B, C10, C20)
     region = ring_region(A, B, 4, 8, "axisymmetric")
     problem = Problem(region, {"*": YeohMaterial(C10, C20)},
-                      [Fixed("axis", (0,)), Fixed("z0", (1,))], [Pressure("inner", p_final)],
-                      steps=4)
-    sol = solve(problem, progress=False)
+                      [Fixed("axis", (0,)), Fixed("z0", (1,))], [Pressure("inner", p_final)])
+    sol = solve(problem, Job(steps=4))
     assert sol.converged, sol.message
     assert sol.linear_solver.endswith("(symmetric indefinite)") or sol.linear_solver == "superlu"
     for step in sol.steps:
@@ -152,8 +151,8 @@ def test_plane_strain_cylinder_inflation_matches_closed_form():
     p = quad(f, a, b, epsabs=0, epsrel=1e-13)[0]
     region = ring_region(A, B, 4, 8, "plane_strain")
     sol = solve(Problem(region, {"*": YeohMaterial(C10, C20)},
-                        [Fixed("x0", (0,)), Fixed("y0", (1,))], [Pressure("inner", p)],
-                        steps=4), progress=False)
+                        [Fixed("x0", (0,)), Fixed("y0", (1,))], [Pressure("inner", p)]),
+                Job(steps=4))
     assert sol.converged, sol.message
     la_fe = np.sqrt(4 * sol.steps[-1].cavity_volumes_mm3["inner"] / np.pi) / A
     assert abs(la_fe - la) < 1e-4 * (la - 1)

@@ -20,9 +20,9 @@ import numpy as np
 import pytest
 
 import fea
-from fea.case import parse_case
 from fea.closed_form import YeohCoefficients, inner_stretch
-from fea.run import run_case
+from validation.cli.fea import case_from_dict as parse_case
+from validation.fea_run import run_case
 
 EXAMPLE = Path(fea.__file__).parent / "examples" / "thick_cylinder.toml"
 
@@ -32,7 +32,7 @@ def written(tmp_path_factory):
     out = tmp_path_factory.mktemp("cyl")
     data = tomllib.loads(EXAMPLE.read_text())
     data["load"]["steps"] = 4
-    return run_case(parse_case(data), out, progress=False), out
+    return run_case(parse_case(data), out), out
 
 
 def test_files_and_time_series(written):
@@ -46,7 +46,7 @@ def test_files_and_time_series(written):
     assert float(entries[-1].get("timestep")) == pytest.approx(1.0)
     summary = json.loads((out / "summary.json").read_text())
     assert summary["dofs"] == result["dofs"]
-    assert summary["steps"][-1]["pressure_kpa"] == pytest.approx(9.53)
+    assert summary["steps"][-1]["pressure_kpa"]["inner"] == pytest.approx(9.53)
     png = out / "deformed.png"
     assert "png_error" not in result  # CI installs the EGL/GL runtime (.ci/run)
     head = png.read_bytes()[:24]
@@ -126,7 +126,7 @@ def test_failed_solve_reports_why_and_writes_what_converged(tmp_path):
     data["mesh"]["size_mm"] = 2.0
     data["load"]["steps"] = 2
     data["solver"] = {"max_newton_iterations": 1}
-    result = run_case(parse_case(copy.deepcopy(data)), tmp_path, progress=False)
+    result = run_case(parse_case(copy.deepcopy(data)), tmp_path)
     assert result["converged"] is False
     assert result["_exit_code"] == 1
     assert "Newton" in result["message"]

@@ -17,15 +17,16 @@ import pytest
 
 import fea
 from fea.benchmark import observed_order
-from fea.case import load_case, parse_case
-from fea.run import run_case
+from validation.cli.fea import case_from_dict as parse_case
+from validation.cli.fea import load_case
+from validation.fea_run import run_case
 
 EXAMPLE = Path(fea.__file__).parent / "examples" / "thick_cylinder.toml"
 
 
 @pytest.fixture(scope="module")
 def default_run():
-    return run_case(load_case(EXAMPLE), None, progress=False)
+    return run_case(load_case(EXAMPLE), None)
 
 
 def test_default_mesh_within_one_permille(default_run):
@@ -36,7 +37,7 @@ def test_default_mesh_within_one_permille(default_run):
     assert err["rel_error_of_stretch_minus_1"] < 1e-3
     last = r["steps"][-1]
     assert last["load_factor"] == pytest.approx(1.0)
-    assert last["pressure_kpa"] == pytest.approx(9.53, rel=1e-12)
+    assert last["pressure_kpa"]["inner"] == pytest.approx(9.53, rel=1e-12)
     assert last["inner_radius_mm"] == pytest.approx(5.0 * err["closed_form"], rel=2e-4)
 
 
@@ -44,7 +45,7 @@ def test_reactions_balance_the_pressure_resultant(default_run):
     # equilibrium of the quarter ring: the x0 (y0) support carries the x (y) resultant of the
     # follower pressure on the deformed inner quarter arc, p * a per unit thickness
     last = default_run["steps"][-1]
-    pa = last["pressure_kpa"] / 1000.0 * last["inner_radius_mm"]
+    pa = last["pressure_kpa"]["inner"] / 1000.0 * last["inner_radius_mm"]
     assert -last["reactions"]["x0"][0] == pytest.approx(pa, rel=1e-3)
     assert -last["reactions"]["y0"][1] == pytest.approx(pa, rel=1e-3)
 
@@ -54,7 +55,7 @@ def test_every_step_against_closed_form(default_run):
 
     mat = YeohCoefficients(0.011, 0.0002)
     for step in default_run["steps"]:
-        exact = inner_stretch("cylinder", step["pressure_kpa"] / 1000.0, mat, 5.0, 10.0)
+        exact = inner_stretch("cylinder", step["pressure_kpa"]["inner"] / 1000.0, mat, 5.0, 10.0)
         assert abs(step["inner_stretch"] - exact) < 1e-3 * (exact - 1.0)
 
 
@@ -65,7 +66,7 @@ def test_convergence_order_under_refinement():
         data = copy.deepcopy(base)
         data["mesh"]["size_mm"] = size
         data["load"]["steps"] = 5
-        r = run_case(parse_case(data), None, progress=False)
+        r = run_case(parse_case(data), None)
         h.append(math.sqrt(math.pi * (100 - 25) / 4 / r["elements"]))
         errors.append(r["error_vs_closed_form"]["abs_error"])
     assert errors[0] > errors[1] > errors[2]
@@ -77,16 +78,17 @@ def test_cavity_area_equals_the_area_under_the_deformed_quadratic_arc():
     # 1/2 integral (x dy - y dx) along the deformed P2 inner arc (nodes ordered by angle)
     import numpy as np
 
+    from fea import Job, solve
     from fea.benchmark import cavity_area_quadratic_arc
-    from fea.problem import solve
-    from fea.run import build_problem, build_region
+    from fea.run import build_problem
+    from validation.fea_run import case_region as build_region
 
     data = tomllib.loads(EXAMPLE.read_text())
     data["mesh"]["size_mm"] = 2.0
     data["load"]["steps"] = 3
     case = parse_case(data)
     region = build_region(case)
-    solution = solve(build_problem(case, region), progress=False)
+    solution = solve(build_problem(case, region), Job(steps=case.load.steps))
     step = solution.steps[-1]
     mesh = region.mesh
     nodes = np.unique(mesh.dofs.get_facet_dofs(region.boundaries["inner"]).flatten())
@@ -107,7 +109,7 @@ def test_mapped_polar_grid_against_closed_form():
         data = copy.deepcopy(base)
         data["mesh"].update(size_mm=size, layout="mapped")
         data["load"]["steps"] = 5
-        r = run_case(parse_case(data), None, progress=False)
+        r = run_case(parse_case(data), None)
         assert r["converged"], r["message"]
         errors.append(r["error_vs_closed_form"]["abs_error"])
         dofs.append(r["dofs"])

@@ -16,8 +16,8 @@ import pytest
 
 import fea
 from fea.benchmark import observed_order
-from fea.case import parse_case
-from fea.run import run_case
+from validation.cli.fea import case_from_dict as parse_case
+from validation.fea_run import run_case
 
 EXAMPLE = Path(fea.__file__).parent / "examples" / "thick_sphere.toml"
 
@@ -29,7 +29,7 @@ def study():
     for size in (2.0, 1.5, base["mesh"]["size_mm"]):
         data = copy.deepcopy(base)
         data["mesh"]["size_mm"] = size
-        runs[size] = run_case(parse_case(data), None, progress=False)
+        runs[size] = run_case(parse_case(data), None)
     return base, runs
 
 
@@ -41,10 +41,10 @@ def test_default_mesh_within_one_permille(study):
     assert err["closed_form"] == pytest.approx(1.5, abs=1e-3)
     assert err["rel_error_of_stretch_minus_1"] < 1e-3
     last = r["steps"][-1]
-    assert last["pressure_kpa"] == pytest.approx(17.0, rel=1e-12)
+    assert last["pressure_kpa"]["inner"] == pytest.approx(17.0, rel=1e-12)
     # octant: the z0 support carries the z resultant of p on the deformed inner octant,
     # p * pi a^2 / 4
-    pz = last["pressure_kpa"] / 1000.0 * math.pi * last["inner_radius_mm"] ** 2 / 4
+    pz = last["pressure_kpa"]["inner"] / 1000.0 * math.pi * last["inner_radius_mm"] ** 2 / 4
     assert -last["reactions"]["z0"][2] == pytest.approx(pz, rel=2e-3)
 
 
@@ -63,7 +63,7 @@ def test_axisymmetric_sphere_from_a_quarter_ring_mesh(tmp_path):
     # u_r = 0 on the axis (x0), u_z = 0 on the equator (y0); the cavity volume of the full
     # ring is the half sphere, V = 2/3 pi a^3
     from fea.closed_form import YeohCoefficients, inner_stretch
-    from fea.geometries import thick_cylinder
+    from geometry.verification import thick_cylinder
 
     thick_cylinder(tmp_path / "ring.msh", 5.0, 10.0, size_mm=1.0)
     case = parse_case(
@@ -77,7 +77,7 @@ def test_axisymmetric_sphere_from_a_quarter_ring_mesh(tmp_path):
         },
         base_dir=tmp_path,
     )
-    r = run_case(case, None, progress=False)
+    r = run_case(case, None)
     assert r["converged"], r["message"]
     last = r["steps"][-1]
     a = (3 * last["cavity_volumes_mm3"]["inner"] / (2 * math.pi)) ** (1 / 3)

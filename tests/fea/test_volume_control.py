@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 from scipy.optimize import minimize_scalar
 
+from fea import Fixed, Job, Pressure, Problem, VolumeControl, solve
 from fea.materials import YeohMaterial
-from fea.problem import Fixed, Pressure, Problem, VolumeControl, solve
 from tests.fea._core_meshes import ring_region
 from tests.fea.test_pressure import _sphere_pressure
 
@@ -36,9 +36,8 @@ def _region():
 def test_volume_control_passes_the_pressure_maximum():
     la_end = 2.2
     v_end = 2 / 3 * np.pi * (la_end * A) ** 3  # hemisphere cavity
-    problem = Problem(_region(), {"*": MAT}, CONS, volume_control=VolumeControl("inner", v_end),
-                      steps=12)
-    sol = solve(problem, progress=False)
+    problem = Problem(_region(), {"*": MAT}, CONS, volume_control=VolumeControl("inner", v_end))
+    sol = solve(problem, Job(steps=12))
     assert sol.converged, sol.message
     la_peak, p_peak = _peak()
     pressures, stretches = [], []
@@ -59,9 +58,8 @@ def test_volume_control_passes_the_pressure_maximum():
 
 def test_pressure_control_stops_below_the_maximum_and_keeps_the_last_converged_step():
     _, p_peak = _peak()
-    problem = Problem(_region(), {"*": MAT}, CONS, [Pressure("inner", 1.2 * p_peak)], steps=6,
-                      max_newton_iterations=10)
-    sol = solve(problem, progress=False)
+    problem = Problem(_region(), {"*": MAT}, CONS, [Pressure("inner", 1.2 * p_peak)])
+    sol = solve(problem, Job(steps=6, max_newton_iterations=10))
     assert not sol.converged
     assert sol.message.startswith("max step cuts")
     assert sol.steps, "the converged steps are kept"

@@ -1,4 +1,4 @@
-"""Built-in verification geometries (fea.geometries): tags, measures, mesh size, bad input."""
+"""Built-in verification geometries (geometry.verification, meshed through validation.fea_run): tags, measures, mesh size, bad input."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import skfem
 
-from fea.geometries import build_region
+from validation.fea_run import build_region
 
 
 def _measure(region) -> float:
@@ -82,11 +82,11 @@ def test_block_faces(lengths):
         ("thick_cylinder", dict(inner_radius_mm=-5, outer_radius_mm=4, size_mm=0.5),
          "inner_radius_mm = -5"),
         ("thick_sphere", dict(inner_radius_mm=5, outer_radius_mm=10, size_mm=6.0),
-         "mesh.size_mm = 6.0 is not allowed"),
+         "size_mm = 6.0 is not allowed"),
         ("thick_sphere", dict(inner_radius_mm=5, outer_radius_mm=10, size_mm=1.0, order=3),
-         "mesh.order = 3"),
-        ("block", dict(lengths_mm=(1.0,), size_mm=0.5), "geometry.lengths_mm"),
-        ("block", dict(lengths_mm=(1.0, 0.0), size_mm=0.5), r"geometry.lengths_mm\[1\]"),
+         "order = 3"),
+        ("block", dict(lengths_mm=(1.0,), size_mm=0.5), "lengths_mm = "),
+        ("block", dict(lengths_mm=(1.0, 0.0), size_mm=0.5), r"lengths_mm\[1\]"),
         ("torus", dict(), "geometry.kind = 'torus'"),
     ],
 )
@@ -103,8 +103,8 @@ def test_bad_parameters_are_named(kind, params, match):
 def test_block_case_homogeneous_nominal_stress(lengths, mode):
     # the block case against the incompressible Yeoh homogeneous closed forms
     # P = 2 (l - l^-m) W1 (m = 2, 5, 3), computed here from W1 at the mode's I1
-    from fea.case import parse_case
-    from fea.run import run_case
+    from validation.cli.fea import case_from_dict as parse_case
+    from validation.fea_run import run_case
 
     lam, c10, c20 = 1.3, 0.011, 0.0002
     case = parse_case({
@@ -113,7 +113,7 @@ def test_block_case_homogeneous_nominal_stress(lengths, mode):
         "material": {"model": "yeoh", "c10_mpa": c10, "c20_mpa": c20, "incompressible": True},
         "load": {"mode": mode, "stretch": lam, "steps": 2},
     })
-    result = run_case(case, None, progress=False)
+    result = run_case(case, None)
     i1, m = {"uniaxial": (lam**2 + 2 / lam, 2), "equibiaxial": (2 * lam**2 + lam**-4, 5),
              "pure_shear": (lam**2 + 1 + lam**-2, 3)}[mode]
     exact_kpa = 2 * (lam - lam**-m) * (c10 + 2 * c20 * (i1 - 3)) * 1000
@@ -122,8 +122,8 @@ def test_block_case_homogeneous_nominal_stress(lengths, mode):
 
 
 def test_mapped_quarter_ring_tags_measure_and_file_round_trip(tmp_path):
-    from fea.geometries import mapped_ring_divisions
     from fea.mesh_io import read_msh
+    from geometry.verification import mapped_ring_divisions
 
     params = {"inner_radius_mm": 5.0, "outer_radius_mm": 10.0, "size_mm": 2.0}
     n_r, n_t = mapped_ring_divisions(5.0, 10.0, 2.0)

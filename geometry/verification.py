@@ -1,8 +1,8 @@
-"""Built-in verification geometries, meshed with gmsh (OpenCASCADE) as tagged ``.msh`` files.
+"""Verification geometries with closed forms, meshed with gmsh (OpenCASCADE) as tagged ``.msh``.
 
-Each builder writes a gmsh mesh with named physical groups and returns its path; read it with
-:func:`fea.mesh_io.read_msh` (or use :func:`build_region`, which does both), so built-in and
-user meshes go through the same reader. Lengths in mm.
+Each builder writes a gmsh mesh with named physical groups and returns its path (the mapped
+ring also its ``meshio.Mesh``); the FEA reads it like any user mesh (``fea.mesh_io``), through
+``validation.fea_run.build_region``. Lengths in mm.
 
 - ``thick_cylinder``: plane-strain quarter ring A <= r <= B, x >= 0, y >= 0 (triangles);
   boundaries ``inner``, ``outer``, ``x0`` (the x = 0 symmetry line), ``y0``; surface ``silicone``.
@@ -19,33 +19,12 @@ geometry), which is what makes the P2 cylinder/sphere converge at the P2 rate.
 from __future__ import annotations
 
 import math
-import tempfile
-from collections.abc import Iterator
-from contextlib import contextmanager
 from pathlib import Path
 
-from fea.problem import Region
+from geometry.solids import gmsh_session
 
 KINDS = ("thick_cylinder", "thick_sphere", "block")
 LAYOUTS = ("unstructured", "mapped")
-
-
-@contextmanager
-def gmsh_session() -> Iterator[object]:
-    """An initialised, quiet gmsh; finalised afterwards unless someone else owns it."""
-    import gmsh
-
-    owner = not gmsh.isInitialized()
-    if owner:
-        gmsh.initialize(readConfigFiles=False, interruptible=False)
-    try:
-        gmsh.option.setNumber("General.Terminal", 0)
-        gmsh.clear()
-        yield gmsh
-    finally:
-        gmsh.clear()
-        if owner:
-            gmsh.finalize()
 
 
 def _check_positive(name: str, value: float) -> None:
@@ -54,14 +33,14 @@ def _check_positive(name: str, value: float) -> None:
 
 
 def _check_mesh(size_mm: float, order: int, smallest_length_mm: float) -> None:
-    _check_positive("mesh.size_mm", size_mm)
+    _check_positive("size_mm", size_mm)
     if size_mm > smallest_length_mm:
         raise ValueError(
-            f"mesh.size_mm = {size_mm!r} is not allowed: must be <= {smallest_length_mm:g} mm "
+            f"size_mm = {size_mm!r} is not allowed: must be <= {smallest_length_mm:g} mm "
             "(the smallest dimension of the geometry)"
         )
     if order not in (1, 2):
-        raise ValueError(f"mesh.order = {order!r} is not allowed: must be 1 or 2")
+        raise ValueError(f"order = {order!r} is not allowed: must be 1 or 2")
 
 
 def _mesh_and_write(gmsh, dim: int, size_mm: float, order: int, path: Path) -> Path:
@@ -238,11 +217,11 @@ def block(
     """Box (3 lengths) or rectangle (2 lengths) at the origin with faces tagged per side."""
     if len(lengths_mm) not in (2, 3):
         raise ValueError(
-            f"geometry.lengths_mm = {list(lengths_mm)!r} is not allowed: give 2 (plane strain) "
+            f"lengths_mm = {list(lengths_mm)!r} is not allowed: give 2 (plane strain) "
             "or 3 (3D) lengths"
         )
     for i, length in enumerate(lengths_mm):
-        _check_positive(f"geometry.lengths_mm[{i}]", length)
+        _check_positive(f"lengths_mm[{i}]", length)
     _check_mesh(size_mm, order, min(lengths_mm))
     dim = len(lengths_mm)
     axes = "xyz"[:dim]
@@ -273,42 +252,15 @@ def _check_shell(
     inner_radius_mm: float, outer_radius_mm: float, size_mm: float, order: int
 ) -> None:
     """Validate a ring/shell A < B and its mesh size and order, before any meshing."""
-    _check_positive("geometry.inner_radius_mm", inner_radius_mm)
+    _check_positive("inner_radius_mm", inner_radius_mm)
     _check_radii(inner_radius_mm, outer_radius_mm)
     _check_mesh(size_mm, order, outer_radius_mm - inner_radius_mm)
 
 
 def _check_radii(inner_radius_mm: float, outer_radius_mm: float) -> None:
-    _check_positive("geometry.outer_radius_mm", outer_radius_mm)
+    _check_positive("outer_radius_mm", outer_radius_mm)
     if not outer_radius_mm > inner_radius_mm:
         raise ValueError(
-            f"geometry.outer_radius_mm = {outer_radius_mm!r} is not allowed: must be > "
-            f"geometry.inner_radius_mm = {inner_radius_mm!r}"
+            f"outer_radius_mm = {outer_radius_mm!r} is not allowed: must be > "
+            f"inner_radius_mm = {inner_radius_mm!r}"
         )
-
-
-def build_region(kind: str, path: str | Path | None = None, layout: str = "unstructured",
-                 **params) -> Region:
-    """Mesh the built-in geometry ``kind`` (keyword parameters of its builder) into a Region.
-
-    ``path``: where to keep the ``.msh`` (default: a temporary file, deleted afterwards).
-    ``layout``: ``"unstructured"`` (gmsh) or ``"mapped"`` (``thick_cylinder`` only: the
-    structured polar grid of :func:`thick_cylinder_mapped`, built in numpy, no temporary file).
-    """
-    from fea.mesh_io import read_msh, region_from_meshio
-
-    builders = {"thick_cylinder": thick_cylinder, "thick_sphere": thick_sphere, "block": block}
-    if kind not in builders:
-        raise ValueError(f"geometry.kind = {kind!r} is not allowed: must be one of {KINDS}")
-    if layout not in LAYOUTS:
-        raise ValueError(f"mesh.layout = {layout!r} is not allowed: must be one of {LAYOUTS}")
-    if layout == "mapped":
-        if kind != "thick_cylinder":
-            raise ValueError(f"mesh.layout = 'mapped' is not allowed for geometry.kind = "
-                             f"{kind!r}: only for 'thick_cylinder'")
-        return region_from_meshio(thick_cylinder_mapped(path, **params), "plane_strain",
-                                  source="mapped quarter ring")
-    if path is not None:
-        return read_msh(builders[kind](path, **params))
-    with tempfile.TemporaryDirectory(prefix="pasoro-mesh-") as tmp:
-        return read_msh(builders[kind](Path(tmp) / f"{kind}.msh", **params))
