@@ -1,4 +1,5 @@
-"""Built-in verification geometries (geometry.verification, meshed through validation.fea_run): tags, measures, mesh size, bad input."""
+"""Verification geometries (geometry.verification, read through validation.fea_run): tags,
+measures, mesh size, bad input."""
 
 from __future__ import annotations
 
