@@ -330,6 +330,7 @@ class NewtonSolver:
         message = "converged"
         total_iterations = 0
         volumes = dict(self._evaluate(x, 0.0, False).volumes)
+        unphysical = ""  # the first non-physical state met since the last converged step
         self._report(0.0, f"{s.n} DOFs")
         try:
             while t < 1.0 - 1e-12:
@@ -347,6 +348,7 @@ class NewtonSolver:
                     reason = self._unphysical(out, volumes)
                     if reason:
                         out.converged, out.reason = False, reason
+                        unphysical = unphysical or reason
                 if out.converged:
                     if len(history) == 1 and out.first_dx is not None:
                         slope0 = out.first_dx / t_new
@@ -354,6 +356,7 @@ class NewtonSolver:
                     x, t = out.x, t_new
                     self._t_done = t
                     volumes = dict(out.evaluation.volumes)
+                    unphysical = ""
                     result = self._step_result(out, t)
                     steps.append(result)
                     self._report(t, self._status(len(steps), out.iterations, total_iterations))
@@ -369,6 +372,8 @@ class NewtonSolver:
                             f"max step cuts ({MAX_CUTS}) reached at load factor {t:.6g} "
                             f"(trying {t_new:.6g}): {out.reason}"
                         )
+                        if unphysical and unphysical != out.reason:
+                            message += f"; larger steps converged to an {unphysical}"
                         break
         finally:
             if self.solver is not None:

@@ -13,7 +13,8 @@ Files: ``step_###.vtu`` per converged step, written as the step converges (:clas
 meshio, VTK quadratic cells; scikit-fem's P2 node order is VTK's, see ``fea.mesh_io``),
 ``results.pvd`` (ParaView time series, time = load factor, rewritten with each step),
 ``summary.json`` (:func:`write_summary`, atomically replaced) and ``deformed.png``
-(:func:`render_png`, pyvista off-screen, deformed shape colored by von Mises).
+(:func:`render_png`: deformed shape colored by von Mises; matplotlib in 2D, pyvista
+off-screen in 3D).
 
 The field functions take any object with ``problem``, ``basis_u`` and ``basis_p`` (a
 :class:`fea.problem.Solution`, or the writer's own view while the solve runs).
@@ -179,6 +180,50 @@ def _write_pvd(path: Path, entries: list[tuple[float, str]]) -> None:
 
 
 def render_png(vtu_path: Path, png_path: Path, dim: int) -> Path:
+    """Picture (1000 x 800 px) of the deformed shape colored by von Mises: 2D meshes with
+    matplotlib (cheap: no VTK import or GL context), 3D ones off-screen with pyvista."""
+    if dim == 2:
+        return _render_png_2d(vtu_path, png_path)
+    return _render_png_3d(vtu_path, png_path)
+
+
+def _render_png_2d(vtu_path: Path, png_path: Path) -> Path:
+    """Deformed triangles (each P2 triangle drawn as its four corner/mid-node sub-triangles,
+    Gouraud-shaded von Mises) over the undeformed outline, with matplotlib's Agg backend."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import meshio
+    from matplotlib.tri import Triangulation
+
+    mesh = meshio.read(vtu_path)
+    X = mesh.points[:, :2]
+    x = X + mesh.point_data["displacement_mm"][:, :2]
+    vm = mesh.point_data["von_mises_mpa"]
+    cells = mesh.cells[0]
+    t = np.asarray(cells.data)
+    if cells.type == "triangle6":  # corners 0 1 2, mid-nodes 3 (0-1), 4 (1-2), 5 (2-0)
+        t = np.concatenate([t[:, [0, 3, 5]], t[:, [3, 1, 4]], t[:, [5, 4, 2]],
+                            t[:, [3, 4, 5]]])
+    fig, ax = plt.subplots(figsize=(10, 8), dpi=100)
+    shaded = ax.tripcolor(Triangulation(x[:, 0], x[:, 1], t), vm, shading="gouraud",
+                          cmap="viridis")
+    edges = np.sort(np.concatenate([t[:, [0, 1]], t[:, [1, 2]], t[:, [2, 0]]]), axis=1)
+    unique, count = np.unique(edges, axis=0, return_counts=True)
+    outline = unique[count == 1]  # boundary edges belong to one triangle
+    ax.plot(X[outline.T, 0], X[outline.T, 1], color="grey", lw=0.8, alpha=0.6)
+    fig.colorbar(shaded, ax=ax, label="von Mises (MPa)")
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (mm)")
+    ax.set_ylabel("y (mm)")
+    ax.set_title("deformed (grey: undeformed outline)", fontsize=10)
+    fig.savefig(png_path, format="png")
+    plt.close(fig)
+    return png_path
+
+
+def _render_png_3d(vtu_path: Path, png_path: Path) -> Path:
     """Off-screen picture of the deformed shape colored by von Mises (pyvista).
 
     VTK's warnings (the "bad X server connection" of a headless host) are switched off for
@@ -203,12 +248,9 @@ def render_png(vtu_path: Path, png_path: Path, dim: int) -> Path:
         )
         outline = grid.extract_surface(algorithm="dataset_surface").extract_feature_edges()
         plotter.add_mesh(outline, color="grey", line_width=1, opacity=0.5)
-        if dim == 2:
-            plotter.view_xy()
-        else:
-            # from the negative octant: the symmetry planes (cut faces) show the through-wall
-            # gradient, which the outer surface alone would hide
-            plotter.view_vector((-1.0, -1.3, -0.8), viewup=(0.0, 0.0, 1.0))
+        # from the negative octant: the symmetry planes (cut faces) show the through-wall
+        # gradient, which the outer surface alone would hide
+        plotter.view_vector((-1.0, -1.3, -0.8), viewup=(0.0, 0.0, 1.0))
         plotter.add_text("deformed (grey: undeformed edges)", font_size=10)
         plotter.screenshot(str(png_path))
         plotter.close()
