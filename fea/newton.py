@@ -288,16 +288,18 @@ class NewtonSolver:
         """Why a converged state is not physical ("" if it is).
 
         J = det F must lie in ``job.det_f_range`` at every quadrature point; and, under
-        pressure loads alone (no prescribed motion), the pressure work of the step
-        ``sum_b p_b (V_b - V_b,before)`` must not be negative: a cavity does not shrink under
-        its own inflating pressure on a stable path.
+        pressure loads alone (no prescribed motion), the pressure work of the step on the
+        cavities ``sum_b p_b (V_b - V_b,before)`` must not be negative: a cavity does not
+        shrink under its own inflating pressure on a stable path. A cavity is a loaded
+        boundary that encloses a positive volume when undeformed (an outer face pulled by a
+        negative pressure is not one).
         """
         ev = out.evaluation
         lo, hi = self.job.det_f_range
         if ev is not None and not lo <= ev.min_det_f <= ev.max_det_f <= hi:
             return (f"unphysical state: J = det F in [{ev.min_det_f:.3g}, {ev.max_det_f:.3g}], "
                     f"outside the admissible range [{lo:g}, {hi:g}]")
-        loads = self.problem.loads
+        loads = [ld for ld in self.problem.loads if self._volumes0[ld.boundary] > 0.0]
         if ev is None or not loads or self._prescribed_motion():
             return ""
         work = sum(ld.pressure_mpa * (ev.volumes[ld.boundary] - volumes_before[ld.boundary])
@@ -330,6 +332,7 @@ class NewtonSolver:
         message = "converged"
         total_iterations = 0
         volumes = dict(self._evaluate(x, 0.0, False).volumes)
+        self._volumes0 = dict(volumes)
         unphysical = ""  # the first non-physical state met since the last converged step
         self._report(0.0, f"{s.n} DOFs")
         try:
