@@ -5,7 +5,9 @@ Metrics of every point (units: mm, kPa, mm^3, s):
 * ``converged``, ``message``, ``steps``, ``newton_iterations``, ``dofs``;
 * ``pressure_max_kpa``: the highest cavity pressure of a converged step (under volume control
   the balloon limit; under pressure control the last pressure reached);
-* ``elongation_mm``: axial displacement of ``top`` at the last converged step, and
+* ``elongation_mm``: the case's elongation at the last converged step (a rigid top's axial
+  translation, else the mean axial displacement of ``top``; ``elongation_source`` says
+  which), and
   ``elongation_mm_at_<P>kpa`` interpolated in the converged steps for each requested pressure
   (None beyond the last converged pressure: never extrapolated);
 * ``max_principal_stretch``: the largest principal stretch at any quadrature point;
@@ -32,25 +34,6 @@ import numpy as np
 
 def _label(pressure_kpa: float) -> str:
     return f"elongation_mm_at_{pressure_kpa:g}kpa".replace(".", "p")
-
-
-def _axial_component(analysis: str) -> int:
-    return 1 if analysis in ("axisymmetric", "plane_strain") else 2
-
-
-def top_mean_axial_displacement(solution: Any, u: np.ndarray, boundary: str = "top") -> float:
-    """Area-weighted mean axial displacement (mm) of ``boundary`` (axisymmetric: 2 pi r da)."""
-    import skfem
-
-    from fea.forms import displacement, point_data
-
-    region = solution.problem.region
-    facets = region.boundaries[boundary]
-    basis = skfem.FacetBasis(region.mesh, solution.basis_u.elem, facets=facets,
-                             intorder=4)
-    pd = point_data(basis, region.analysis)
-    uz = displacement(pd, u)[..., _axial_component(region.analysis)]
-    return float(np.sum(pd.weight * uz) / np.sum(pd.weight))
 
 
 def _max_principal_stretch(solution: Any, u: np.ndarray) -> float:
@@ -84,6 +67,8 @@ def _solid_volume(solution: Any) -> float:
 
 def point_metrics(solution: Any, elongation_at_kpa: list[float]) -> dict[str, Any]:
     """The metrics of a solved point (see the module docstring)."""
+    from fea.run import MeanAxialDisplacement, elongation
+
     region = solution.problem.region
     steps = solution.steps
     pressures = [max(s.pressures_mpa.values()) * 1000.0 if s.pressures_mpa else 0.0
@@ -102,11 +87,14 @@ def point_metrics(solution: Any, elongation_at_kpa: list[float]) -> dict[str, An
     last = steps[-1].u
     metrics["max_principal_stretch"] = _max_principal_stretch(solution, last)
     metrics["radial_bulge_mm"] = _radial_bulge(solution, last)
-    if "top" in region.boundaries:
-        elongation = [top_mean_axial_displacement(solution, s.u) for s in steps]
-        metrics["elongation_mm"] = elongation[-1]
+    top = MeanAxialDisplacement(region, "top") if "top" in region.boundaries else None
+    found = [elongation(s, top) for s in steps]
+    if all(f is not None for f in found):
+        values = [f[0] for f in found]
+        metrics["elongation_mm"] = values[-1]
+        metrics["elongation_source"] = found[-1][1]
         curve_p = np.array([0.0, *pressures])
-        curve_e = np.array([0.0, *elongation])
+        curve_e = np.array([0.0, *values])
         for p in elongation_at_kpa:
             value = None
             if p <= curve_p.max() + 1e-9:
@@ -119,16 +107,17 @@ def point_metrics(solution: Any, elongation_at_kpa: list[float]) -> dict[str, An
 def solve_case(case_dict: dict[str, Any], base_dir: str, workdir: str | None) -> Any:
     """Mesh and solve a case dict (no pictures, no files but the mesh); the fea adapter."""
     from fea.case import parse_case
-    from fea.problem import solve
-    from fea.run import build_problem, build_region
+    from fea.run import build_job, build_problem
+    from fea.solve import solve
+    from validation.fea_run import case_region
 
     case = parse_case(case_dict, base_dir=base_dir)
     mesh_path = None
     if workdir is not None and case.geometry.kind != "mesh":
         Path(workdir).mkdir(parents=True, exist_ok=True)
         mesh_path = Path(workdir) / "mesh.msh"
-    region = build_region(case, mesh_path)
-    return solve(build_problem(case, region), progress=False)
+    region = case_region(case, mesh_path)
+    return solve(build_problem(case, region), build_job(case, None))
 
 
 def evaluate(case_dict: dict[str, Any], base_dir: str, elongation_at_kpa: list[float],
