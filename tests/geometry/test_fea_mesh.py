@@ -12,7 +12,12 @@ import numpy as np
 import pytest
 
 from geometry import coil_path, fea_mesh, membrane
-from geometry.parameters import DEFAULT_GEOMETRY, FAEParameters, FAUParameters
+from geometry.parameters import (
+    DEFAULT_GEOMETRY,
+    FAEParameters,
+    FAUParameters,
+    parameters_from_dict,
+)
 
 G = DEFAULT_GEOMETRY
 FAU = G.fae.fau
@@ -43,11 +48,17 @@ def axisym(request, tmp_path_factory):
     return request.param, report, _read(path)
 
 
+#: A robot of one-FAU elements: the assembly, its tags and bonding faces at a third of the
+#: default robot's CAD work (the default robot is measured in docs/fea-meshes.md).
+ROBOT1 = parameters_from_dict({"fae": {"layers": 1}})
+
+
 @pytest.fixture(scope="module")
 def robot(tmp_path_factory):
     # coarse (one element through the membranes): for the tags and the bonding areas only
     path = tmp_path_factory.mktemp("robot") / "robot.msh"
-    report = fea_mesh.build_fea_mesh("robot", "3d", G, path, size_mm=8.0, thin_elements=1)
+    report = fea_mesh.build_fea_mesh("robot", "3d", ROBOT1, path, size_mm=8.0,
+                                     thin_elements=1)
     return report, _read(path)
 
 
@@ -68,14 +79,17 @@ def test_fau_3d_groups_silicone_only_and_progress(fau3d):
 
 def test_fau_3d_silicone_volume_is_the_envelope_minus_the_air(fau3d):
     """No wire hole: the tets fill the revolved silicone outline (Pappus, exact for the
-    straight profile) up to the chordal error of the faceted circles (< 1 %)."""
+    straight profile) up to the chordal error of the faceted circles (outer surface and
+    cavity both lose volume, < 1 %); a hole for the wire would remove 2.4 %."""
     from geometry import profile
 
     _, m, _ = fau3d
     x = m.points[m.cells_dict["tetra10"][:, :4]]
     vol = np.abs(np.linalg.det(x[:, 1:] - x[:, :1])).sum() / 6
     exact = profile.pappus_volume_mm3(profile.silicone_outline(FAU))
-    assert 0.985 * exact < vol < exact
+    assert vol == pytest.approx(exact, rel=0.01)
+    assert math.pi * (FAU.wire_diameter_mm / 2) ** 2 * coil_path.helix_length_mm(FAU) > \
+        0.02 * exact
 
 
 def test_fau_3d_mesh_is_conforming(fau3d):
@@ -191,19 +205,19 @@ def test_robot_groups_and_bonding_face_areas(robot):
     names = set(m.cell_sets_dict) - {"gmsh:bounding_entities"}
     expect = {"silicone", "base", "top", "coil"}
     expect |= {f"{s}_E{i}" for s in ("base", "top") for i in (1, 2, 3)}
-    expect |= {f"cavity_E{i}_L{j}" for i in (1, 2, 3) for j in (1, 2, 3)}
+    expect |= {f"cavity_E{i}_L1" for i in (1, 2, 3)}
     assert names == expect
-    fae = G.fae
+    fae = ROBOT1.fae
     R, rin, rch = FAU.outer_radius_mm, FAU.inlet_diameter_mm / 2, fae.channel_diameter_mm / 2
     h = 8.0  # inscribed polygons: area ratio >= sin(th)/th, th = 2 asin(h / 2R) per chord
     th = 2 * math.asin(h / (2 * R))
     low = math.sin(th) / th
-    Rr = G.robot.radius_mm
+    Rr = ROBOT1.robot.radius_mm
     def area(name):
         tri = m.points[_cells(m, name, "triangle6")[:, :3]]
         return 0.5 * np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]),
                                     axis=1).sum(), tri.reshape(-1, 3)
-    for i, phi in G.fae_phase_angles_rad.items():
+    for i, phi in ROBOT1.fae_phase_angles_rad.items():
         top, pts = area(f"top_E{i}")
         assert low * math.pi * R**2 <= top <= math.pi * R**2
         assert np.allclose(pts[:, 2], fae.height_mm)
@@ -218,9 +232,15 @@ def test_robot_groups_and_bonding_face_areas(robot):
     lines = _cells(m, "coil", "line")
     p = m.points[lines]
     length = np.linalg.norm(p[:, 1] - p[:, 0], axis=1).sum()
-    assert length == pytest.approx(9 * coil_path.helix_length_mm(FAU), rel=5e-3)
+    assert length == pytest.approx(3 * coil_path.helix_length_mm(FAU), rel=5e-3)
+    # each FAE's coil is centred on its own axis (radius R, the FAE's phase)
+    v = m.points[np.unique(lines)]
+    axes = np.array([[Rr * math.cos(p), Rr * math.sin(p)] for p in
+                     ROBOT1.fae_phase_angles_rad.values()])
+    d = np.linalg.norm(v[:, None, :2] - axes[None], axis=2).min(axis=1)
+    assert d == pytest.approx(FAU.coil_diameter_mm / 2, abs=1e-9)
     side = json.loads(Path(report.sidecar).read_text())
-    assert side["coils"] == 9 and side["kind"] == "robot"
+    assert side["coils"] == 3 and side["kind"] == "robot"
 
 
 def test_robot_physical_tags_keep_the_per_fae_group_first(robot):
@@ -232,7 +252,7 @@ def test_robot_physical_tags_keep_the_per_fae_group_first(robot):
         if block.type == "triangle6":
             assert {names[(int(t), 2)] for t in np.unique(tags)} <= {
                 f"{s}_E{i}" for s in ("base", "top") for i in (1, 2, 3)} | {
-                f"cavity_E{i}_L{j}" for i in (1, 2, 3) for j in (1, 2, 3)}
+                f"cavity_E{i}_L1" for i in (1, 2, 3)}
 
 
 def test_helix_chord_ratio_closed_form():
