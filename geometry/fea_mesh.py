@@ -52,6 +52,9 @@ ANALYSES = ("3d", "axisymmetric")
 DEFAULT_SIZE_MM = 3.0
 #: Elements around the bore of inlets and channels (curvature sizing).
 BORE_ELEMENTS = 8
+#: Default membrane element length around the axis, as a share of ``size_mm``: 0.75 put the
+#: FAE at 57k tets (0.5: 78k) with 0.6 x 1.0 x 2.25 mm cells in the membrane.
+RING_FACTOR = 0.75
 #: Angular sectors of the structured membrane are at most this wide (radians).
 MAX_SECTOR_RAD = math.radians(60.0)
 #: Rib sectors (unstructured, the rib is solid): the rib's half width plus this margin at
@@ -638,7 +641,7 @@ def build_fea_mesh(
         size_mm: global element size (mm).
         thin_elements: elements through the fold membranes' thickness.
         ring_size_mm: 3D membrane element length around the FAE axis at its outer radius
-            (mm); default ``size_mm / 2``.
+            (mm); default ``RING_FACTOR * size_mm``.
         segments_per_turn: coil polyline chords per turn (3D).
         progress: ``progress(stage, done, total, info)``, stage ``"mesh"``.
     """
@@ -646,7 +649,7 @@ def build_fea_mesh(
     progress = progress or _quiet
     fae = part_fae(kind, params)
     path = Path(path)
-    ring = size_mm / 2 if ring_size_mm is None else float(ring_size_mm)
+    ring = RING_FACTOR * size_mm if ring_size_mm is None else float(ring_size_mm)
     digest = input_hash(kind, analysis, params, size_mm, thin_elements, ring_size_mm,
                         segments_per_turn)
     t_start = time.perf_counter()

@@ -278,3 +278,26 @@ def test_bad_inputs_are_refused_before_meshing(tmp_path, kwargs, match):
         fea_mesh.build_fea_mesh(args.pop("kind"), args.pop("analysis"), G,
                                 tmp_path / "x.msh", **args)
     assert not (tmp_path / "x.msh").exists()
+
+
+def test_fae_3d_channel_walls_belong_to_the_cavity_they_feed(tmp_path):
+    """Below its own FAU, cavity j's walls are the bore of channel j (layer j > 1), at the
+    channel radius from its axis; every facet is on a cavity, the base, the top or the
+    outer envelope (conforming, see the FAU test)."""
+    fae = G.fae
+    path = tmp_path / "fae.msh"
+    fea_mesh.build_fea_mesh("fae", "3d", G, path, size_mm=6.0, thin_elements=1)
+    m = _read(path)
+    assert set(m.cell_sets_dict) - {"gmsh:bounding_entities"} == {
+        "silicone", "base", "top", "coil", "cavity_L1", "cavity_L2", "cavity_L3"}
+    h = fae.fau.height_mm
+    for j in (2, 3):
+        a = math.radians(fae.channel_angles_deg[j - 2])
+        axis = fae.channel_radius_mm * np.array([math.cos(a), math.sin(a)])
+        nodes = m.points[np.unique(_cells(m, f"cavity_L{j}", "triangle6")[:, :3])]
+        below = nodes[nodes[:, 2] < (j - 1) * h - 1e-9]
+        assert len(below) > 20
+        r = np.linalg.norm(below[:, :2] - axis, axis=1)
+        assert r == pytest.approx(fae.channel_diameter_mm / 2, abs=1e-6)
+    low = m.points[np.unique(_cells(m, "cavity_L1", "triangle6")[:, :3])]
+    assert low[:, 2].max() <= h - fae.fau.plate_thickness_mm + 1e-9

@@ -107,3 +107,21 @@ def test_fea_reads_the_resolved_meshes_with_the_contract_groups(tmp_path):
             want.add("axis")
         assert set(region.boundaries) == want
         assert mesh["groups"]["coil"] > 0
+
+
+def test_cli_fea_mesh_writes_mesh_and_sidecar(tmp_path):
+    import subprocess
+    import sys
+
+    out = tmp_path / "fae.msh"
+    cmd = [sys.executable, "-m", "validation.cli", "geometry", "fea-mesh", "--kind", "fae",
+           "--analysis", "axisymmetric", "--out", str(out), "--json", "--quiet"]
+    res = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    assert res.returncode == 0, res.stderr
+    data = json.loads(res.stdout)
+    assert data["path"] == str(out) and out.is_file()
+    assert json.loads(out.with_suffix(".json").read_text())["elements"] == data["elements"]
+    bad = subprocess.run([*cmd[:-2], "--size-mm", "0"], capture_output=True, text=True,
+                         timeout=300)
+    assert bad.returncode == 2
+    assert bad.stderr.startswith("pasoro: error: --size-mm = 0.0 is not allowed")
