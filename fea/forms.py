@@ -134,9 +134,8 @@ def _sum_outer(V: np.ndarray, W: np.ndarray, out: np.ndarray | None = None) -> n
 def work_array(work: dict | None, name: str, shape: tuple[int, ...]) -> np.ndarray | None:
     """A reusable scratch array of ``work`` (None: let numpy allocate).
 
-    Large temporaries allocated afresh every Newton iteration come from mmap and are paid
-    again in page faults on first touch; reusing them made the tetra10 element stiffness
-    ~35 % faster (measured with glibc's mmap threshold raised, the same effect).
+    Reused because large temporaries allocated afresh every Newton iteration are paid again
+    in page faults on first touch (measurement: docs/fea.md, solver notes).
     """
     if work is None:
         return None

@@ -120,11 +120,7 @@ class SparsePattern:
         return np.bincount(positions, weights=flat, minlength=self.nnz if size is None else size)
 
     def csr_data(self, values: list[np.ndarray]) -> np.ndarray:
-        """CSR data from the per-block values (in the blocks' order and layout).
-
-        (Summing only the upper triangle for the symmetric solver and mirroring was measured:
-        no faster, since the element-ordered bincount already has good locality.)
-        """
+        """CSR data from the per-block values (in the blocks' order and layout)."""
         return np.bincount(self.position, weights=np.concatenate(
             [v.ravel() for v in values]), minlength=self.nnz)
 
@@ -216,12 +212,7 @@ class DirectSolver:
 
             self._pardiso = PyPardisoSolver(mtype=-2 if symmetric else 11)
             p = self._pardiso
-            # Measured on 29k/42k-DOF P2/P1 sphere tangents (2 cores): METIS nested dissection
-            # without scaling/matching and with two-level factorization was fastest (0.51 s vs
-            # 0.69 s for the defaults at 29k) at the same residual (1e-13); parallel METIS, AMD,
-            # 1x1 pivoting and classic factorization were slower, single precision failed.
-            # Iterative refinement only when pivots were perturbed (a fixed 2 steps made the
-            # solve phase 4x slower).
+            # the fastest settings measured on sphere tangents (docs/fea.md, solver notes)
             p.set_iparm(1, 1)  # user-set iparm
             p.set_iparm(2, 2)  # METIS nested dissection ordering
             p.set_iparm(8, 0)  # iterative refinement: automatic (2 steps if perturbed)
