@@ -24,9 +24,9 @@ _SCHEDULER = re.compile(r"^(tcp|tls|inproc|ucx)://[\w.\-\[\]:]+$")
 
 def check_case(case: dict[str, Any], base_dir: str) -> None:
     """A point's case must be a valid case file (fails naming the key)."""
-    from fea.case import parse_case
+    from validation.cli.fea import case_from_dict
 
-    parse_case(case, base_dir=base_dir)
+    case_from_dict(case, base_dir=base_dir)
 
 
 def _sweep(args: argparse.Namespace) -> dict[str, Any]:

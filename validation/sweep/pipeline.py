@@ -118,17 +118,18 @@ def point_metrics(solution: Any, elongation_at_kpa: list[float]) -> dict[str, An
 
 def solve_case(case_dict: dict[str, Any], base_dir: str, workdir: str | None) -> Any:
     """Mesh and solve a case dict (no pictures, no files but the mesh); the fea adapter."""
-    from fea.case import parse_case
-    from fea.problem import solve
-    from fea.run import build_problem, build_region
+    from fea import solve
+    from fea.run import build_job, build_problem
+    from validation.cli.fea import case_from_dict
+    from validation.fea_run import case_region
 
-    case = parse_case(case_dict, base_dir=base_dir)
+    case = case_from_dict(case_dict, base_dir=base_dir)
     mesh_path = None
     if workdir is not None and case.geometry.kind != "mesh":
         Path(workdir).mkdir(parents=True, exist_ok=True)
         mesh_path = Path(workdir) / "mesh.msh"
-    region = build_region(case, mesh_path)
-    return solve(build_problem(case, region), progress=False)
+    region = case_region(case, mesh_path)
+    return solve(build_problem(case, region), build_job(case, None))
 
 
 def evaluate(case_dict: dict[str, Any], base_dir: str, elongation_at_kpa: list[float],
