@@ -126,20 +126,20 @@ def build_entries() -> dict[str, dict]:
     return entries
 
 
-def main() -> None:
-    """Write :data:`LIBRARY_FILE` and print one line per entry."""
+def write_library() -> list[str]:
+    """Write :data:`LIBRARY_FILE`; returns one summary line per Yeoh entry, then the path."""
     entries = build_entries()
     LIBRARY_FILE.write_text(json.dumps(entries, indent=2) + "\n", encoding="utf-8")
-    for name, entry in entries.items():
-        if entry["model"] == "yeoh":
-            fit = entry["fit"]
-            print(
-                f"{name}: C10={entry['c10_mpa']:.6g} C20={entry['c20_mpa']:.6g} "
-                f"C30={entry['c30_mpa']:.6g} MPa, R2={fit['r2']:.5f}, {fit['points']} points, "
-                f"stable={entry['stability']['stable']}"
-            )
-    print(f"wrote {LIBRARY_FILE}")
+    lines = [
+        f"{name}: C10={entry['c10_mpa']:.6g} C20={entry['c20_mpa']:.6g} "
+        f"C30={entry['c30_mpa']:.6g} MPa, R2={entry['fit']['r2']:.5f}, "
+        f"{entry['fit']['points']} points, stable={entry['stability']['stable']}"
+        for name, entry in entries.items() if entry["model"] == "yeoh"
+    ]
+    return [*lines, f"wrote {LIBRARY_FILE}"]
 
 
-if __name__ == "__main__":
-    main()
+if __name__ == "__main__":  # a maintainer's script, not a pasoro command
+    import sys
+
+    sys.stdout.write("\n".join(write_library()) + "\n")

@@ -149,3 +149,40 @@ def test_volume_control_keys_are_checked(edit, message):
     with pytest.raises(ValueError) as info:
         case_from_dict(data)
     assert message in str(info.value)
+
+
+def test_a_killed_run_keeps_a_readable_summary_and_its_vtu_files(tmp_path):
+    """kill -9 a real ``pasoro fea run`` once two steps are on disk: summary.json is whole
+    JSON (written atomically) and every file it lists exists."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    case = tmp_path / "sphere.toml"
+    case.write_text((EXAMPLES / "thick_sphere.toml").read_text().replace("steps = 10",
+                                                                          "steps = 40"))
+    out = tmp_path / "out"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "validation.cli", "fea", "run", str(case), "--out", str(out),
+         "--no-progress"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+        env={**os.environ, "MPLBACKEND": "Agg"})
+    try:
+        deadline = time.monotonic() + 400
+        while time.monotonic() < deadline and proc.poll() is None:
+            summary_path = out / "summary.json"
+            if summary_path.is_file() and len(json.loads(summary_path.read_text())["steps"]) >= 2:
+                break
+            time.sleep(0.2)
+        assert proc.poll() is None, "the run ended before it could be killed"
+        proc.send_signal(signal.SIGKILL)
+        proc.wait(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "running" and len(summary["steps"]) >= 2
+    assert all(Path(f).is_file() for f in summary["files"])
+    vtu = sorted(out.glob("step_*.vtu"))
+    assert len(vtu) >= len(summary["steps"])  # a step's VTU is written before its row
