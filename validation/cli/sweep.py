@@ -29,18 +29,35 @@ def check_case(case: dict[str, Any], base_dir: str) -> None:
     case_from_dict(case, base_dir=base_dir)
 
 
+def load_plan(study_path: str | Path) -> study.StudyPlan:
+    """Read the study file and its base case; every point's case checked before any work."""
+    spec_path = files.input_file("STUDY", study_path)
+    spec = errors.validate(StudySpec, files.read_toml("STUDY", spec_path))
+    case_path = (spec_path.parent / spec.study.case).resolve()
+    base_case = files.read_toml("study.case", files.input_file("study.case", case_path))
+    return study.plan(spec, base_case, str(case_path.parent), check_case)
+
+
 def _sweep(args: argparse.Namespace) -> dict[str, Any]:
     if args.workers is not None and not 1 <= args.workers <= 256:
         raise ValueError(f"--workers = {args.workers} is not allowed: integer in [1, 256]")
     if args.scheduler is not None and not _SCHEDULER.match(args.scheduler):
         raise ValueError(f"--scheduler = {args.scheduler!r} is not allowed: give an address "
                          "like tcp://127.0.0.1:8786")
-    spec_path = files.input_file("STUDY", args.study)
-    spec = errors.validate(StudySpec, files.read_toml("STUDY", spec_path))
-    case_path = (spec_path.parent / spec.study.case).resolve()
-    base_case = files.read_toml("study.case", files.input_file("study.case", case_path))
+    if args.bench and (args.workers is not None or args.scheduler is not None):
+        raise ValueError("--bench is not allowed with --workers or --scheduler: it runs the "
+                         "study on 1 and on 2 local workers itself")
+    plan = load_plan(args.study)
     out = files.output_dir("--out", args.out)
-    plan = study.plan(spec, base_case, str(case_path.parent), check_case)
+    if args.bench:
+        from validation.sweep.benchmark import run_benchmark
+
+        for sub in ("one_worker", "two_workers", "direct"):
+            if (out / sub).exists() and any((out / sub).iterdir()):
+                raise ValueError(f"--out = {str(out)!r} is not allowed for --bench: "
+                                 f"{sub}/ exists (the benchmark needs fresh folders)")
+        with ProgressRenderer(enabled=not args.no_progress) as progress:
+            return run_benchmark(Path(args.study), plan, Path(out), progress=progress)
     with ProgressRenderer(enabled=not args.no_progress) as progress:
         result = study.execute(plan, Path(out), workers=args.workers,
                                scheduler=args.scheduler, plots=not args.no_plots,
@@ -66,5 +83,8 @@ def register(top: argparse._SubParsersAction, common: argparse.ArgumentParser) -
     where.add_argument("--scheduler", metavar="ADDRESS",
                        help="a running dask scheduler, e.g. tcp://127.0.0.1:8786")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    p.add_argument("--bench", action="store_true",
+                   help="benchmark: the study direct, on 1 and on 2 workers (speed-up, "
+                        "per-point overhead)")
     p.add_argument("--no-progress", action="store_true", help="no progress on stderr")
     p.set_defaults(handler=_sweep)

@@ -34,6 +34,15 @@ class StudyOutcome:
     wall_s: float
 
 
+def warm_up() -> str:
+    """Import the pipeline's heavy modules once per worker (start-up, not per-point cost)."""
+    import fea.solve  # noqa: F401
+    import geometry.verification  # noqa: F401
+    import validation.sweep.pipeline  # noqa: F401
+
+    return "ready"
+
+
 @contextlib.contextmanager
 def dask_client(workers: int | None = None, scheduler: str | None = None) -> Iterator[Any]:
     """A ``distributed.Client``: to ``scheduler`` if given, else a fresh ``LocalCluster``."""
@@ -41,6 +50,7 @@ def dask_client(workers: int | None = None, scheduler: str | None = None) -> Ite
 
     if scheduler is not None:
         client = Client(scheduler, timeout=30)
+        client.run(warm_up)
         try:
             yield client
         finally:
@@ -60,6 +70,7 @@ def dask_client(workers: int | None = None, scheduler: str | None = None) -> Ite
             else:
                 os.environ[k] = v
     client = Client(cluster)
+    client.run(warm_up)
     try:
         yield client
     finally:

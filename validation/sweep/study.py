@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import importlib.metadata
+import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -52,8 +53,10 @@ def execute(study: StudyPlan, out_dir: Path, *, workers: int | None = None,
     """Run the plan into ``out_dir`` (``results.sqlite``, ``results.parquet``, plots)."""
     out_dir.mkdir(parents=True, exist_ok=True)
     table = out_dir / "results.sqlite"
+    started = time.perf_counter()
     with StudyStore(table) as store:
         with dask_client(workers, scheduler) as client:
+            startup = time.perf_counter() - started
             outcome = run_points(client, study.points, study.cases, study.base_dir,
                                  list(study.spec.metrics.elongation_at_kpa), store,
                                  out_dir / "points", progress=progress)
@@ -72,6 +75,7 @@ def execute(study: StudyPlan, out_dir: Path, *, workers: int | None = None,
         "parquet": None if parquet is None else str(parquet),
         "plots": figures,
         "failures": failures,
+        "startup_s": startup,
         "wall_s": outcome.wall_s,
     }
 
