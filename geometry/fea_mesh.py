@@ -19,12 +19,14 @@ Thin walls: the fold membranes are cut (an OCC fragment with radial planes and a
 the fold levels) into hexahedron-like pieces, one per fold flank and angular sector (at most
 60 degrees), and meshed transfinite: ``thin_elements`` tetrahedra through the wall, two
 along each flank and ``ring_size_mm`` around the axis, instead of an isotropic
-``t / thin_elements`` everywhere (3.4x fewer elements for the FAE). gmsh splits each hex
+``t / thin_elements`` everywhere (3.7x fewer elements for the FAE). Every piece takes one
+orientation (across the wall outwards, up the flank, counter-clockwise), so neighbouring
+pieces split their shared faces alike. gmsh splits each hex
 cell of a transfinite volume along fixed diagonals; a surface whose own triangulation
 differs is re-meshed with the other arrangement, and a mesh that still does not conform is
-an error. The sectors around the channel ribs (solid silicone) stay unstructured, under the
-isotropic thin-wall size. The boundary groups are assigned from where each meshed face lies
-(:func:`_classify_boundary`), not from CAD tags.
+an error. The sectors around the channel ribs (solid silicone) stay unstructured. The rest
+is gmsh's Delaunay 3D, graded from the structured faces. The boundary groups are assigned
+from where each meshed face lies (:func:`_classify_boundary`), not from CAD tags.
 """
 
 from __future__ import annotations
@@ -45,7 +47,7 @@ from geometry import coil_path, membrane, mesh, profile, solids
 from geometry.parameters import FAEParameters, RobotGeometryParameters
 
 #: Bumped when the mesh a given input produces changes (part of the input hash).
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2
 KINDS = ("fau", "fae", "robot")
 ANALYSES = ("3d", "axisymmetric")
 #: Global element size (mm) of the shipped FEA meshes.
