@@ -1,12 +1,15 @@
 """Forward and inverse chains: group pressures <-> FAE lengths <-> attitude <-> platform pose.
 
-Forward (section III): ``P_i`` (kPa) -> ``dL_i`` (law) -> ``L_i = fae_rest_length_mm + dL_i``
+Forward (section III): ``P_i`` (MPa) -> ``dL_i`` (law) -> ``L_i = fae_rest_length_mm + dL_i``
 -> ``(theta, alpha, L)`` (inverse of eqs. (1)-(3)) -> platform position and rotation.
 
 Inverse: target attitude (or a target platform position) -> lengths by eqs. (1)-(3) ->
 required elongations -> pressures by the inverted law. Nothing is clamped: a group whose
 elongation leaves the law's range gets NaN pressure, ``feasible`` is False and ``reasons``
 says which group and why.
+
+:func:`forward` and :func:`inverse` are the core (MPa). :func:`forward_chain` is the same chain
+named in kPa, the lab's unit, for callers that speak it (the rig simulator).
 """
 
 from __future__ import annotations
@@ -18,7 +21,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from model import _checks, kinematics, law, pose
-from model.parameters import DEFAULT_PARAMETERS, RobotParameters
+from model.parameters import DEFAULT_PARAMETERS, KPA_PER_MPA, RobotParameters
 
 #: Per-group status codes of :class:`InverseResult`.
 OK, NEGATIVE_ELONGATION, BELOW_MIN, ABOVE_MAX = 0, 1, 2, 3
@@ -37,16 +40,29 @@ class ForwardResult(NamedTuple):
     rotation: NDArray[np.float64]
 
 
-def forward_chain(
-    pressures_kpa: ArrayLike, params: RobotParameters = DEFAULT_PARAMETERS
+def forward(
+    pressures_mpa: ArrayLike, params: RobotParameters = DEFAULT_PARAMETERS
 ) -> ForwardResult:
-    """Platform attitude and pose for group pressures (..., 3) in kPa (groups 1, 2, 3).
+    """Platform attitude and pose for group pressures (..., 3) in MPa (groups 1, 2, 3).
 
     Every pressure must lie in the law's valid range (``ValueError`` otherwise).
     """
+    pressures = _checks.triplets("pressures_mpa", pressures_mpa)
+    pressures = law.check_pressures_mpa("pressures_mpa", pressures, params.law)
+    return _forward_kpa(pressures * KPA_PER_MPA, params)
+
+
+def forward_chain(
+    pressures_kpa: ArrayLike, params: RobotParameters = DEFAULT_PARAMETERS
+) -> ForwardResult:
+    """:func:`forward` with the pressures (..., 3) in kPa."""
     pressures = _checks.triplets("pressures_kpa", pressures_kpa)
-    pressures = law.check_pressures("pressures_kpa", pressures, params.law)
-    elongations = law.elongation_unchecked(params.law, pressures)
+    return _forward_kpa(law.check_pressures("pressures_kpa", pressures, params.law), params)
+
+
+def _forward_kpa(pressures_kpa: NDArray[np.float64], params: RobotParameters) -> ForwardResult:
+    # The law's coefficients are per kPa (published data): evaluate it in its own unit.
+    elongations = law.elongation_unchecked(params.law, pressures_kpa)
     lengths = params.fae_rest_length_mm + elongations
     if not (lengths > 0.0).all():
         raise ValueError(
@@ -64,7 +80,8 @@ def forward_chain(
 class InverseResult:
     """Pressures for a target attitude, with feasibility (arrays of the batch shape).
 
-    pressures_kpa: (..., 3) group pressures; NaN for a group that cannot reach its length.
+    pressures_mpa: (..., 3) group pressures; NaN for a group that cannot reach its length
+        (``pressures_kpa``: the same in kPa).
     feasible: True where all three groups are inside the law's range.
     status: (..., 3) per group: OK, NEGATIVE_ELONGATION, BELOW_MIN or ABOVE_MAX.
     elongations_mm: (..., 3) elongations the target needs.
@@ -72,12 +89,17 @@ class InverseResult:
     params: the parameters used (for the reasons' numbers).
     """
 
-    pressures_kpa: NDArray[np.float64]
+    pressures_mpa: NDArray[np.float64]
     feasible: NDArray[np.bool_]
     status: NDArray[np.int8]
     elongations_mm: NDArray[np.float64]
     lengths_mm: NDArray[np.float64]
     params: RobotParameters
+
+    @property
+    def pressures_kpa(self) -> NDArray[np.float64]:
+        """The group pressures in kPa."""
+        return self.pressures_mpa * KPA_PER_MPA
 
     @property
     def reasons(self) -> list[str] | NDArray[np.object_]:
@@ -119,13 +141,13 @@ class InverseResult:
         return reasons
 
 
-def inverse_chain(
+def inverse(
     theta_rad: ArrayLike,
     alpha_rad: ArrayLike,
     length_mm: ArrayLike,
     params: RobotParameters = DEFAULT_PARAMETERS,
 ) -> InverseResult:
-    """Group pressures (kPa) that give a target attitude (theta, alpha in rad, L in mm)."""
+    """Group pressures (MPa) that give a target attitude (theta, alpha in rad, L in mm)."""
     lengths = kinematics.lengths_from_attitude(theta_rad, alpha_rad, length_mm, params.radius_mm)
     elongations = lengths - params.fae_rest_length_mm
     inversion = law.invert(params.law, elongations)
@@ -135,8 +157,12 @@ def inverse_chain(
     status[inversion.above] = ABOVE_MAX
     feasible = ~(inversion.below | inversion.above).any(axis=-1)
     return InverseResult(
-        inversion.pressure_kpa, feasible, status, elongations, lengths, params
+        inversion.pressure_mpa, feasible, status, elongations, lengths, params
     )
+
+
+#: The inverse chain under its earlier name (the result carries both units).
+inverse_chain = inverse
 
 
 def length_at_lowest_pressure(
@@ -162,5 +188,5 @@ def inverse_chain_from_position(
     (:func:`model.pose.attitude_from_position`); returns that attitude and the pressures.
     """
     theta, alpha, length = pose.attitude_from_position(position_mm)
-    result = inverse_chain(theta, alpha, length, params)
+    result = inverse(theta, alpha, length, params)
     return kinematics.Attitude(theta, alpha, length, alpha > 0.0), result

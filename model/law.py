@@ -1,9 +1,14 @@
 """Pressure-elongation law of one FAE: evaluate, invert, fit (section III, before eq. (5)).
 
 The law is a :class:`model.parameters.PressureLaw`: ``dL(P) = sum_k c_k P^k`` with P in kPa
-and dL in mm, valid on ``[min_pressure_kpa, max_pressure_kpa]``. With ``zero_offset`` the
-constant ``c_0`` is dropped (so ``dL(0) = 0``: a group at 0 kPa keeps its rest length); the
-paper's fit has ``c_0 = 1.1636 mm``, which would otherwise lengthen every un-pressurized FAE.
+and dL in mm, valid on ``[min_pressure_kpa, max_pressure_kpa]``: the published coefficients
+are data in the paper's units. The core API takes MPa (:func:`elongation`, :func:`pressure`,
+:func:`check_pressures_mpa`); the ``*_kpa`` functions are the same law named in the lab's unit,
+for callers that speak kPa (the rig simulator, the tests against the paper's numbers).
+
+With ``zero_offset`` the constant ``c_0`` is dropped (so ``dL(0) = 0``: a group at 0 kPa
+keeps its rest length); the paper's fit has ``c_0 = 1.1636 mm``, which would otherwise lengthen
+every un-pressurized FAE.
 
 Inversion: degree 1 and 2 laws use the closed form (for the quadratic the cancellation-free
 root ``P = 2 y / (c1 + sqrt(c1^2 + 4 c2 y))``); higher degrees a safeguarded Newton
@@ -23,7 +28,7 @@ from numpy.polynomial import polynomial as npoly
 from numpy.typing import ArrayLike, NDArray
 
 from model import _checks
-from model.parameters import PressureLaw, first_maximum_kpa
+from model.parameters import KPA_PER_MPA, PressureLaw, first_maximum_kpa
 
 #: Elongations within this distance (mm) outside the law's range are round-off: they map
 #: to the range end instead of being reported infeasible (1e-9 mm is far below any tolerance
@@ -68,6 +73,32 @@ def check_pressures(name: str, pressure_kpa: ArrayLike, law: PressureLaw) -> NDA
             f"[{lo:g}, {hi:.2f}] kPa, the pressure law's valid range"
         )
     return array
+
+
+def check_pressures_mpa(
+    name: str, pressure_mpa: ArrayLike, law: PressureLaw
+) -> NDArray[np.float64]:
+    """Pressures (MPa) as an array, each inside the law's valid range (else ``ValueError``)."""
+    array = _checks.as_float_array(name, pressure_mpa)
+    lo, hi = law.min_pressure_mpa, law.max_pressure_mpa
+    bad = (array < lo) | (array > hi)
+    if bad.any():
+        raise ValueError(
+            f"{name} = {float(array[bad].flat[0]):g} MPa is not allowed: must be in "
+            f"[{lo:g}, {hi:.5f}] MPa, the pressure law's valid range"
+        )
+    return array
+
+
+def elongation(law: PressureLaw, pressure_mpa: ArrayLike) -> NDArray[np.float64]:
+    """Elongation dL (mm) of one FAE at pressure P (MPa), P inside the law's range."""
+    p = check_pressures_mpa("pressure_mpa", pressure_mpa, law)
+    return elongation_unchecked(law, p * KPA_PER_MPA)
+
+
+def pressure(law: PressureLaw, elongation_mm: ArrayLike) -> NDArray[np.float64]:
+    """P (MPa) giving elongation dL (mm); ``ValueError`` outside the law's range."""
+    return pressure_kpa(law, elongation_mm) / KPA_PER_MPA
 
 
 def elongation_mm(law: PressureLaw, pressure_kpa: ArrayLike) -> NDArray[np.float64]:
@@ -123,6 +154,11 @@ class Inversion:
     pressure_kpa: NDArray[np.float64]
     below: NDArray[np.bool_]
     above: NDArray[np.bool_]
+
+    @property
+    def pressure_mpa(self) -> NDArray[np.float64]:
+        """The pressures in MPa."""
+        return self.pressure_kpa / KPA_PER_MPA
 
 
 def invert(law: PressureLaw, elongation_mm: ArrayLike) -> Inversion:

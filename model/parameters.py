@@ -20,6 +20,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+#: The law's published coefficients are per kPa (the paper's unit); the core works in MPa.
+KPA_PER_MPA = 1000.0
+
 
 def first_maximum_kpa(coefficients_mm: tuple[float, ...]) -> float | None:
     """First P > 0 (kPa) where ``dL'(P) = 0`` changes sign from + to -, or None."""
@@ -64,6 +67,10 @@ def max_fae_diameter_mm(radius_mm: float) -> float:
 @dataclass(frozen=True)
 class PressureLaw:
     """Pressure-elongation law of one FAE: ``dL(P) = sum_k c_k P^k`` (P in kPa, dL in mm).
+
+    The coefficients and range are data in the published units (mm, kPa), kept as printed so
+    they can be compared with the paper; the functions of :mod:`model.law` and
+    :mod:`model.chain` take pressures in MPa and convert with :data:`KPA_PER_MPA`.
 
     Default: the paper's empirical fit (section III, between eqs. (4) and (5)),
     ``dL = -0.0161 P^2 + 2.1458 P + 1.1636``, with the elongation of the whole FAE (the
@@ -119,6 +126,16 @@ class PressureLaw:
                 f"coefficients_mm = {coeffs} are not monotonic increasing on "
                 f"[{lo}, {hi}] kPa: the law must be invertible on its valid range"
             )
+
+    @property
+    def min_pressure_mpa(self) -> float:
+        """Lower end of the valid range in MPa (the core's unit)."""
+        return self.min_pressure_kpa / KPA_PER_MPA
+
+    @property
+    def max_pressure_mpa(self) -> float:
+        """Upper end of the valid range in MPa (the core's unit)."""
+        return self.max_pressure_kpa / KPA_PER_MPA
 
     def _default_max(self) -> float:
         """End of the valid range: the law's first maximum on P > 0, else 100 kPa."""

@@ -45,9 +45,11 @@ from model.parameters import DEFAULT_PARAMETERS, RobotParameters
 #: The phases eq. (22) prints for FAEs (1, 2, 3): FAE 1 at phase 0 (see module doc).
 EQ22_PRINTED_PHASES_RAD = np.array([0.0, 2.0 * math.pi / 3.0, 4.0 * math.pi / 3.0])
 
-#: Largest bending angle (rad, exclusive) for the force -> increments direction:
-#: at 90 deg the pressure force normal to the platform (eq. (20)) vanishes.
-MAX_ALPHA_FOR_INCREMENTS_RAD = 0.5 * math.pi
+#: Bending angles the statics hold for, in both directions (increments -> load and back):
+#: at 90 deg the pressure force normal to the platform (eq. (20), ``cos(alpha)``) vanishes and
+#: beyond it reverses, so the platform-normal output force of eq. (21) loses its meaning.
+ALPHA_RANGE_RAD = _checks.Interval(0.0, 0.5 * math.pi, "rad", high_open=True)
+MAX_ALPHA_FOR_INCREMENTS_RAD = ALPHA_RANGE_RAD.high
 
 
 def secant_length_eq6(arc_mm: ArrayLike, beta_rad: ArrayLike) -> NDArray[np.float64]:
@@ -250,9 +252,9 @@ class PlatformLoad(NamedTuple):
 
 
 def _check_attitude(theta_rad: ArrayLike, alpha_rad: ArrayLike, length_mm: ArrayLike,
-                    params: RobotParameters, alpha_max: float) -> tuple[NDArray, NDArray, NDArray]:
+                    params: RobotParameters) -> tuple[NDArray, NDArray, NDArray]:
     theta = _checks.as_float_array("theta_rad", theta_rad)
-    alpha = _checks.in_range("alpha_rad", alpha_rad, 0.0, alpha_max, "rad", high_open=True)
+    alpha = _checks.nonnegative("alpha_rad", alpha_rad)
     lengths = kinematics.lengths_from_attitude(theta, alpha, length_mm, params.radius_mm)
     if not (lengths > 0.0).all():
         bound = kinematics.shortest_fae_shortening_mm(theta, alpha, params.radius_mm)
@@ -261,6 +263,8 @@ def _check_attitude(theta_rad: ArrayLike, alpha_rad: ArrayLike, length_mm: Array
             f"gives an FAE length <= 0: need length_mm > radius_mm * alpha_rad * "
             f"max_i cos(theta_rad + phi_i) = {np.max(bound):.6g} mm"
         )
+    # After the lengths, so an impossible bend is named as such whatever its angle.
+    alpha = _checks.within("alpha_rad", alpha, ALPHA_RANGE_RAD)
     return theta, alpha, lengths
 
 
@@ -274,9 +278,10 @@ def load_for_increments(
     """Output force and moment for pressure increments (..., 3) at a fixed attitude.
 
     Eq. (20) per group, then F_1 by eq. (21), M by eq. (22) (``M = sum F_1i R cos(theta +
-    phi_i) + sum M_i``) and the out-of-plane moment, eq. (23)'s left side.
+    phi_i) + sum M_i``) and the out-of-plane moment, eq. (23)'s left side. alpha must be in
+    :data:`ALPHA_RANGE_RAD`, the range :func:`increments_for_load` holds for.
     """
-    theta, alpha, lengths = _check_attitude(theta_rad, alpha_rad, length_mm, params, math.pi)
+    theta, alpha, lengths = _check_attitude(theta_rad, alpha_rad, length_mm, params)
     dp = _checks.triplets("increments_mpa", increments_mpa)
     loads = pressure_loads_eq20(dp, alpha, lengths, params.fae_diameter_mm)
     matrix = platform_matrix_eq24(theta, params.radius_mm)
@@ -299,9 +304,7 @@ def increments_for_load(
     linear system ``sum k dP_i = F_1``, ``sum (k R cos(theta+phi_i) - m_i) dP_i = M``,
     ``sum k R sin(theta+phi_i) dP_i = 0`` (eq. (26) made explicit). alpha must be < 90 deg.
     """
-    theta, alpha, lengths = _check_attitude(
-        theta_rad, alpha_rad, length_mm, params, MAX_ALPHA_FOR_INCREMENTS_RAD
-    )
+    theta, alpha, lengths = _check_attitude(theta_rad, alpha_rad, length_mm, params)
     f1 = _checks.as_float_array("force_n", force_n)
     m = _checks.as_float_array("moment_nmm", moment_nmm)
     unit = pressure_loads_eq20(np.ones(lengths.shape), alpha, lengths, params.fae_diameter_mm)

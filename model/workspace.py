@@ -29,8 +29,8 @@ CHUNK_SAMPLES = 100_000
 #: Points drawn by :func:`plot_workspace`; more only hides the shape and costs minutes.
 MAX_PLOT_POINTS = 20_000
 
-#: ``progress(done, total)`` after each chunk.
-ProgressCallback = Callable[[int, int], None]
+#: ``progress(stage, done, total, info)`` after each chunk (the package-wide convention).
+ProgressCallback = Callable[..., None]
 
 
 class Workspace(NamedTuple):
@@ -75,7 +75,7 @@ def _chunks(
         r = forward_chain(pressures, params)
         yield Workspace(pressures, r.theta_rad, r.alpha_rad, r.length_mm, r.position_mm)
         if progress is not None:
-            progress(min(start + chunk, total), total)
+            progress("workspace", min(start + chunk, total), total, "samples")
 
 
 def sample_workspace(

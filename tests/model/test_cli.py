@@ -15,8 +15,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from model import workspace
-from model.cli import register
 from validation.cli import run
+from validation.cli.model import register
 
 E40 = 2.1458 * 40 - 0.0161 * 40**2  # the law at 40 kPa, by hand
 
@@ -298,3 +298,20 @@ def test_bad_length_flags_from_strategies(capsys, flag, value):
     assert run(["model", "forward", "--pressures-kpa", "10,0,0", flag, repr(value), "--json"]) == 2
     err = capsys.readouterr().err
     assert err.startswith(f"pasoro: error: {flag} = ") and "[0.001, 10000] mm" in err, err
+
+
+@pytest.mark.parametrize("direction", [["--increments-kpa", "10,10,0"], ["--force-n", "5"]])
+@pytest.mark.parametrize("alpha", ["90", "95", "179"])
+def test_force_refuses_the_same_bend_in_both_directions(capsys, direction, alpha):
+    # Issue 9 item 4: one range (model.statics.ALPHA_RANGE_RAD) serves both directions.
+    assert run(["model", "force", "--alpha-deg", alpha, *direction, "--json"]) == 2
+    err = capsys.readouterr().err
+    assert f"--alpha-deg = {float(alpha)!r} is not allowed: must be finite, in [0, 90) deg" in err
+
+
+def test_statics_core_refuses_a_bend_beyond_90_deg_for_increments():
+    from model import statics
+
+    with pytest.raises(ValueError, match=r"alpha_rad = 1.65806 rad is not allowed: must be in "
+                                         r"\[0, 1.5708\) rad"):
+        statics.load_for_increments(0.0, math.radians(95), 150.0, [0.01, 0.01, 0.0])

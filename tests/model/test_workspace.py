@@ -77,7 +77,8 @@ def test_chunked_scan_equals_closed_form_and_whole_grid():
 
 def test_progress_callback_counts_every_sample():
     calls = []
-    scan_workspace(6, chunk=100, progress=lambda done, total: calls.append((done, total)))
+    scan_workspace(6, chunk=100,
+                   progress=lambda stage, done, total, info: calls.append((done, total)))
     assert calls == [(100, 216), (200, 216), (216, 216)]
 
 
