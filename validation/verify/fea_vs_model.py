@@ -1,0 +1,102 @@
+"""FEA against the model on the robot cases: platform alpha and theta at the same pressures.
+
+The robot's FEA is slow (minutes to hours), so these checks read cached results from a
+directory (``--results DIR``) and are *skipped* without one, never passed. A result file is
+any ``*.json`` in DIR (searched recursively) holding one object with
+
+- ``pressures_kpa``: list of ``[P1, P2, P3]`` group pressures (kPa) per converged state;
+- ``alpha_deg`` and ``theta_deg``: the FEA platform attitude at those states (deg);
+- optional ``case`` (a name; default the file's stem).
+
+Each file gives a check comparing ``alpha`` with :func:`model.chain.forward` at the same
+pressures (the paper's law, default robot). It reports the largest difference, RMSE and the
+range where the comparison is valid: pressures inside the law's range, and theta only where
+the bend is at least :data:`THETA_MIN_ALPHA_DEG` (theta is undefined for a straight robot).
+The tolerance is an agreement band between two models, not a verification bound.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from model import chain
+from model.parameters import DEFAULT_PARAMETERS, KPA_PER_MPA
+from validation.verify.core import Check, Measurement, Skip
+
+#: Largest |alpha_FEA - alpha_model| (deg) counted as agreement of the two models.
+ALPHA_BAND_DEG = 10.0
+#: Below this bend the bending direction theta is not compared.
+THETA_MIN_ALPHA_DEG = 2.0
+
+
+def _load(path: Path) -> dict:
+    data = json.loads(path.read_text(encoding="utf-8"))
+    for key in ("pressures_kpa", "alpha_deg", "theta_deg"):
+        if key not in data:
+            raise ValueError(f"{path}: missing key {key!r} (need pressures_kpa, alpha_deg, "
+                             "theta_deg)")
+    return data
+
+
+def compare(data: dict) -> Measurement:
+    """The model at the FEA's pressures: differences of alpha and theta, and where valid."""
+    p_kpa = np.asarray(data["pressures_kpa"], dtype=float).reshape(-1, 3)
+    fea_alpha = np.asarray(data["alpha_deg"], dtype=float)
+    fea_theta = np.asarray(data["theta_deg"], dtype=float)
+    law = DEFAULT_PARAMETERS.law
+    valid = np.all((p_kpa >= law.min_pressure_kpa) & (p_kpa <= law.max_pressure_kpa), axis=1)
+    if not valid.any():
+        raise Skip("no FEA state inside the law's pressure range "
+                   f"[{law.min_pressure_kpa:g}, {law.max_pressure_kpa:.2f}] kPa")
+    r = chain.forward(p_kpa[valid] / KPA_PER_MPA)
+    d_alpha = fea_alpha[valid] - np.degrees(r.alpha_rad)
+    bent = (fea_alpha[valid] >= THETA_MIN_ALPHA_DEG) & r.theta_defined
+    d_theta = (fea_theta[valid][bent] - np.degrees(r.theta_rad[bent]) + 180.0) % 360.0 - 180.0
+    span = float(np.ptp(np.degrees(r.alpha_rad))) or 1.0
+    top = p_kpa[valid].max()
+    return Measurement(float(np.abs(d_alpha).max()), f"P in [0, {top:g}] kPa (law valid to "
+                       f"{law.max_pressure_kpa:.2f}); theta where alpha >= "
+                       f"{THETA_MIN_ALPHA_DEG:g} deg", {
+                           "states": int(valid.sum()), "states_outside_law": int((~valid).sum()),
+                           "alpha_rmse_deg": float(math.sqrt(np.mean(d_alpha**2))),
+                           "alpha_max_abs_diff_deg": float(np.abs(d_alpha).max()),
+                           "alpha_pct_of_range": float(100 * np.abs(d_alpha).max() / span),
+                           "theta_max_abs_diff_deg": (float(np.abs(d_theta).max())
+                                                      if d_theta.size else None),
+                       })
+
+
+def _check(name: str, path: Path | None) -> Check:
+    def measure() -> Measurement:
+        if path is None:
+            raise Skip("no --results DIR given: the robot FEA results are not computed here")
+        return compare(_load(path))
+    return Check(f"fea-vs-model.robot.{name}.alpha",
+                 "platform bending angle of the robot FEA vs model.chain.forward at the same "
+                 "pressures (deg; an agreement band, see valid_range and details)", "model",
+                 ALPHA_BAND_DEG, measure, unit="deg")
+
+
+def checks(results_dir: str | Path | None = None) -> list[Check]:
+    """One check per result file in ``results_dir``; a skipped placeholder without it."""
+    if results_dir is None:
+        return [_check("cases", None)]
+    files = sorted(Path(results_dir).rglob("*.json"))
+    out = []
+    for path in files:
+        try:
+            name = str(json.loads(path.read_text(encoding="utf-8")).get("case") or path.stem)
+        except (json.JSONDecodeError, UnicodeDecodeError, AttributeError):
+            continue  # not a result file (other JSON in the results tree)
+        out.append(_check(name, path))
+    if not out:
+        def none() -> Measurement:
+            raise Skip(f"no robot result (*.json with pressures_kpa, alpha_deg, theta_deg) in "
+                       f"{results_dir}")
+        out.append(Check("fea-vs-model.robot.cases.alpha", "robot FEA vs model (no results)",
+                         "model", ALPHA_BAND_DEG, none, unit="deg"))
+    return out

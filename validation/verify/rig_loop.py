@@ -1,0 +1,114 @@
+"""Rig loop: a short step protocol on the simulated rig, recorded and compared with its command.
+
+The simulator (``python -m hardware.simulator``, its own process so its real-time loop does
+not share a GIL with the host) is driven through a pty by ``hardware``'s protocol runner into
+a run database in a temporary directory. The settled means of each point are compared with
+what was commanded: pressures with the set-points, the attitude with the simulator's response
+(the model's chain) at the recorded pressures. Every call into ``hardware`` is in this module.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Iterator
+from functools import cache
+from pathlib import Path
+
+from validation.verify.core import Check, Measurement
+
+#: Pressure sensor noise of the simulated rig (kPa, white, per sample).
+PRESSURE_NOISE_KPA = 0.1
+#: Settled means of >= 10 samples: 5 sample sigmas cover noise plus the residual of the slew.
+PRESSURE_TOLERANCE_KPA = 5 * PRESSURE_NOISE_KPA
+#: Uncalibrated accelerometer bias up to 0.05 m/s^2 per axis (up to 0.4 deg of tilt) plus the
+#: attitude filter's lag inside the settled window.
+ALPHA_TOLERANCE_DEG = 1.5
+START_TIMEOUT_S = 30.0
+
+
+@contextlib.contextmanager
+def _simulator(directory: Path, seed: int) -> Iterator[Path]:
+    port_file = directory / "port.txt"
+    log = open(directory / "sim-stderr.log", "w")  # noqa: SIM115 (closed below)
+    proc = subprocess.Popen([sys.executable, "-m", "hardware.simulator", "--port-file",
+                             str(port_file), "--seed", str(seed)], stdout=subprocess.DEVNULL,
+                            stderr=log, env=dict(os.environ, PYTHONUNBUFFERED="1"))
+    try:
+        deadline = time.monotonic() + START_TIMEOUT_S
+        while not (port_file.exists() and port_file.read_text().strip()):
+            if proc.poll() is not None or time.monotonic() > deadline:
+                raise RuntimeError("simulator did not start: "
+                                   + (directory / "sim-stderr.log").read_text()[-500:])
+            time.sleep(0.02)
+        yield port_file
+    finally:
+        proc.terminate()
+        try:
+            proc.wait(timeout=20)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait(timeout=5)
+        log.close()
+
+
+@cache
+def step_run(max_kpa: float = 20.0, dwell_s: float = 0.6, seed: int = 7) -> dict:
+    """Run the ``step`` protocol (groups 1 and 3) on the simulator; the runner's summary."""
+    from hardware.protocols import PlanParameters
+    from hardware.protocols.runner import run_protocol
+
+    with tempfile.TemporaryDirectory(prefix="pasoro-verify-rig-") as tmp:
+        directory = Path(tmp)
+        with _simulator(directory, seed) as port_file:
+            params = PlanParameters(max_kpa=max_kpa, dwell_s=dwell_s, groups=(1, 3))
+            result = run_protocol("step", None, directory / "run.db", params,
+                                  port_file=port_file, progress=False, note="pasoro verify")
+    if result.get("exit_status") != "success":
+        raise RuntimeError(f"the simulated run failed: {result.get('detail')}")
+    from hardware.protocols import build_plan
+
+    result["targets_kpa"] = [list(p.targets_kpa) for p in build_plan("step", params)]
+    return result
+
+
+def pressures_check() -> Check:
+    def measure() -> Measurement:
+        run = step_run()
+        worst = 0.0
+        for point, target in zip(run["points"], run["targets_kpa"], strict=True):
+            measured = (point["p1_kpa"], point["p2_kpa"], point["p3_kpa"])
+            worst = max(worst, *(abs(m - t) for m, t in zip(measured, target, strict=True)))
+        return Measurement(worst, f"0-{max(max(t) for t in run['targets_kpa']):g} kPa",
+                           {"points": len(run["points"])})
+    return Check("rig.step.pressures",
+                 "simulated rig, step protocol (groups 1, 3 to 20 kPa): settled recorded "
+                 f"pressures vs the set-points (kPa; sensor noise {PRESSURE_NOISE_KPA} kPa)",
+                 "commanded", PRESSURE_TOLERANCE_KPA, measure, unit="kPa")
+
+
+def attitude_check() -> Check:
+    def measure() -> Measurement:
+        from hardware.simulator.response import ModelResponse
+
+        run, response = step_run(), ModelResponse()
+        worst = 0.0
+        for point in run["points"]:
+            measured = (point["p1_kpa"], point["p2_kpa"], point["p3_kpa"])
+            truth = math.degrees(response.evaluate(measured).alpha_rad)
+            worst = max(worst, abs(point["alpha_deg"] - truth))
+        return Measurement(worst, "alpha 0-40 deg", {"points": len(run["points"])})
+    return Check("rig.step.attitude",
+                 "simulated rig: recorded bending angle (IMU chain) vs the commanded response "
+                 "(model chain at the recorded pressures), deg", "commanded",
+                 ALPHA_TOLERANCE_DEG, measure, unit="deg")
+
+
+def checks() -> list[Check]:
+    """This group's catalogue."""
+    return [pressures_check(), attitude_check()]
