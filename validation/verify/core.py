@@ -25,7 +25,7 @@ Level = Literal["quick", "full"]
 Status = Literal["passed", "failed", "skipped", "error"]
 
 
-class Skip(Exception):
+class Skip(Exception):  # noqa: N818 (a verdict, not an error)
     """Raised by a measurement whose inputs are absent (reported as skipped, never passed)."""
 
 

@@ -29,7 +29,8 @@ def chain_round_trip() -> Measurement:
     back = chain.inverse(fwd.theta_rad, fwd.alpha_rad, fwd.length_mm)
     error_kpa = np.abs(back.pressures_mpa - pressures) * KPA_PER_MPA
     return Measurement(float(np.nanmax(error_kpa)), "0-66 kPa per group",
-                       {"poses": int(pressures.shape[0]), "all_feasible": bool(back.feasible.all())})
+                       {"poses": int(pressures.shape[0]),
+                        "all_feasible": bool(back.feasible.all())})
 
 
 def kinematics_round_trip() -> Measurement:

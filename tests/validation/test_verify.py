@@ -1,0 +1,182 @@
+"""``pasoro verify``: the command's contract, and checks that measure what they claim."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from model import chain
+from model.parameters import KPA_PER_MPA
+from validation.cli import run
+from validation.verify import catalogue, fea_closed_forms, fea_vs_model, model_identities
+from validation.verify.core import REFERENCES, Check, Measurement, run_check, select
+
+ROW_KEYS = {"name", "verifies", "reference", "tolerance", "value", "passed", "status"}
+
+
+def run_json(capsys, *argv: str) -> tuple[int, dict]:
+    code = run(["verify", *argv, "--json"])
+    out = capsys.readouterr().out
+    return code, json.loads(out)
+
+
+def test_quick_catalogue_has_25_checks_covering_every_group(capsys):
+    code, listed = run_json(capsys, "--list")
+    assert code == 0
+    names = [c["name"] for c in listed["checks"]]
+    assert len(names) >= 25 and len(set(names)) == len(names)
+    for prefix in ("fea.cylinder.", "fea.sphere.3d", "fea.sphere.axisymmetric",
+                   "fea.homogeneous.uniaxial", "fea.homogeneous.equibiaxial",
+                   "fea.homogeneous.pure_shear", "fea.cylinder.plane_strain.convergence_order",
+                   "tangent.material", "tangent.system", "materials.", "model.", "rig.",
+                   "fea-vs-model."):
+        assert any(n.startswith(prefix) for n in names), prefix
+    assert all(c["reference"] in REFERENCES for c in listed["checks"])
+    code, full = run_json(capsys, "--list", "--full")
+    assert len(full["checks"]) > len(names)  # --full adds the finer variants
+
+
+def test_json_contract_and_exit_0(capsys):
+    code, out = run_json(capsys, "--only", "model.*")
+    assert code == 0
+    assert {"checks", "passed", "failed", "wall_s"} <= set(out)
+    assert out["passed"] == len(out["checks"]) >= 10 and out["failed"] == 0
+    for row in out["checks"]:
+        assert set(row) >= ROW_KEYS and row["passed"] is True
+        assert math.isfinite(row["value"]) and math.isfinite(row["tolerance"])
+
+
+def _failing(name: str = "zz.injected.fails") -> Check:
+    return Check(name, "an injected check above its tolerance", "closed form", 1e-3,
+                 lambda: Measurement(2e-3))
+
+
+def test_a_failing_check_exits_1_and_is_reported(capsys, monkeypatch):
+    monkeypatch.setattr(catalogue, "EXTRA", [_failing()])
+    code, out = run_json(capsys, "--only", "zz.*,model.law.*")
+    assert code == 1
+    rows = {r["name"]: r for r in out["checks"]}
+    assert rows["zz.injected.fails"]["passed"] is False
+    assert rows["zz.injected.fails"]["value"] == pytest.approx(2e-3)
+    assert rows["model.law.fit_round_trip"]["passed"] is True
+    assert out["failed"] == 1 and out["passed"] == 1
+    # the human table says so too, with the same exit code
+    assert run(["verify", "--only", "zz.*"]) == 1
+    text = capsys.readouterr().out
+    assert "zz.injected.fails" in text and "FAIL" in text and "failed: 1" in text
+
+
+def test_a_check_that_raises_is_an_error_and_fails_the_run(capsys, monkeypatch):
+    def broken() -> Measurement:
+        raise ZeroDivisionError("boom")
+
+    monkeypatch.setattr(catalogue, "EXTRA", [Check("zz.broken", "raises", "closed form", 1.0,
+                                                   broken)])
+    code, out = run_json(capsys, "--only", "zz.broken")
+    assert code == 1
+    (row,) = out["checks"]
+    assert row["status"] == "error" and row["passed"] is False and "boom" in row["message"]
+
+
+def test_fea_vs_model_without_results_is_skipped_not_passed(capsys):
+    code, out = run_json(capsys, "--only", "fea-vs-model.*")
+    assert code == 0
+    (row,) = out["checks"]
+    assert row["status"] == "skipped" and row["passed"] is False and row["value"] is None
+    assert out["skipped"] == 1 and out["passed"] == 0 and out["failed"] == 0
+
+
+def test_only_filters_by_glob_repeated_and_comma_separated(capsys):
+    _, one = run_json(capsys, "--only", "model.statics.*", "--list")
+    names = [c["name"] for c in one["checks"]]
+    assert names and all(n.startswith("model.statics.") for n in names)
+    _, two = run_json(capsys, "--only", "model.statics.*", "--only", "tangent.material.*",
+                      "--list")
+    _, comma = run_json(capsys, "--only", "model.statics.*,tangent.material.*", "--list")
+    assert two == comma
+    assert {c["name"] for c in two["checks"]} == set(names) | {
+        "tangent.material.stress", "tangent.material.tangent"}
+
+
+@pytest.mark.parametrize(("argv", "message"), [
+    (["--quick", "--full"], "not allowed with argument"),
+    (["--only", ""], "--only = '' is not allowed: empty pattern"),
+    (["--only", "no.such.check*"], "--only = 'no.such.check*' is not allowed: matches no"),
+    (["--results", "/no/such/dir"], "--results = '/no/such/dir' is not allowed"),
+    (["--bogus"], "unrecognized arguments"),
+])
+def test_bad_flags_exit_2_with_one_line(capsys, argv, message):
+    assert run(["verify", *argv, "--json"]) == 2
+    captured = capsys.readouterr()
+    assert captured.out == "" and captured.err.count("\n") == 1 and message in captured.err
+
+
+def test_a_perturbed_tolerance_fails():
+    check = next(c for c in model_identities.checks() if c.name == "model.chain.round_trip")
+    ok = run_check(check)
+    assert ok.passed and ok.value > 0
+    tight = run_check(dataclasses.replace(check, tolerance=ok.value / 10))
+    assert tight.status == "failed" and tight.value == pytest.approx(ok.value)
+
+
+def test_cylinder_check_fails_when_the_reference_is_off_by_one_percent():
+    # The FE stretch is compared with the closed form at 1.01 x the applied pressure: the check
+    # must see the 1 % load error (its tolerance is far below the induced stretch error).
+    good = run_check(fea_closed_forms.cylinder_check())
+    bad = run_check(fea_closed_forms.cylinder_check(pressure_scale=1.01))
+    assert good.passed and bad.status == "failed"
+    assert bad.value > 10 * good.value
+
+
+def test_every_quick_check_name_unique_and_levels_select():
+    checks = catalogue.all_checks()
+    quick, full = select(checks, "quick"), select(checks, "full")
+    assert set(c.name for c in quick) < set(c.name for c in full)
+    assert all(c.level == "quick" for c in quick)
+
+
+def _robot_results(tmp_path, alpha_offset_deg: float, name: str = "robot_one_group"):
+    p_kpa = np.array([[p, 0.0, 0.0] for p in (0, 10, 20, 30, 40)] + [[70.0, 0.0, 0.0]])
+    r = chain.forward(p_kpa[:-1] / KPA_PER_MPA)
+    alpha = [*(np.degrees(r.alpha_rad) + alpha_offset_deg), 99.0]
+    theta = [*np.degrees(r.theta_rad), 0.0]
+    path = tmp_path / f"{name}.json"
+    path.write_text(json.dumps({"case": name, "pressures_kpa": p_kpa.tolist(),
+                                "alpha_deg": alpha, "theta_deg": theta}))
+    return tmp_path
+
+
+def test_fea_vs_model_reads_results_and_reports_difference_and_range(tmp_path, capsys):
+    results = _robot_results(tmp_path, 3.0)
+    code, out = run_json(capsys, "--only", "fea-vs-model.*", "--results", str(results))
+    assert code == 0
+    (row,) = out["checks"]
+    assert row["name"] == "fea-vs-model.robot.robot_one_group.alpha" and row["passed"]
+    assert row["value"] == pytest.approx(3.0, abs=1e-9)
+    assert row["details"]["alpha_rmse_deg"] == pytest.approx(3.0, abs=1e-9)
+    # the 70 kPa state lies outside the law's range: excluded and counted, not compared
+    assert row["details"]["states"] == 5 and row["details"]["states_outside_law"] == 1
+    assert row["details"]["theta_max_abs_diff_deg"] == pytest.approx(0.0, abs=1e-9)
+    assert "P in [0, 40] kPa" in row["valid_range"]
+    (tmp_path / "far").mkdir()
+    far = fea_vs_model.checks(_robot_results(tmp_path / "far", 25.0, "far"))
+    outcome = run_check(next(c for c in far if "far" in c.name))
+    assert outcome.status == "failed" and outcome.value == pytest.approx(25.0)
+
+
+@pytest.mark.timeout(300)
+def test_quick_run_end_to_end_in_a_subprocess():
+    """The acceptance command: ``pasoro verify --quick --json`` exits 0 with >= 25 checks."""
+    proc = subprocess.run([sys.executable, "-m", "validation.cli", "verify", "--quick", "--json"],
+                          capture_output=True, text=True, timeout=300)
+    out = json.loads(proc.stdout)
+    failed = [r for r in out["checks"] if r["status"] in ("failed", "error")]
+    assert proc.returncode == 0, failed
+    assert out["total"] >= 25 and out["passed"] >= 25 and out["failed"] == 0
+    assert out["passed"] + out["skipped"] == out["total"]
