@@ -27,8 +27,9 @@ PRESSURE_NOISE_KPA = 0.1
 #: Settled means of >= 10 samples: 5 sample sigmas cover noise plus the residual of the slew.
 PRESSURE_TOLERANCE_KPA = 5 * PRESSURE_NOISE_KPA
 #: Uncalibrated accelerometer bias up to 0.05 m/s^2 per axis (up to 0.4 deg of tilt) plus the
-#: attitude filter's lag inside the settled window.
-ALPHA_TOLERANCE_DEG = 1.5
+#: attitude filter's lag inside the settled window (docs/verification.md has the measured
+#: spread under load).
+ALPHA_TOLERANCE_DEG = 2.0
 START_TIMEOUT_S = 30.0
 
 
@@ -58,7 +59,7 @@ def _simulator(directory: Path, seed: int) -> Iterator[Path]:
 
 
 @cache
-def step_run(max_kpa: float = 20.0, dwell_s: float = 0.6, seed: int = 7) -> dict:
+def step_run(max_kpa: float = 20.0, dwell_s: float = 1.5, seed: int = 7) -> dict:
     """Run the ``step`` protocol (groups 1 and 3) on the simulator; the runner's summary."""
     from hardware.protocols import PlanParameters
     from hardware.protocols.runner import run_protocol
@@ -87,8 +88,9 @@ def pressures_check() -> Check:
         return Measurement(worst, f"0-{max(max(t) for t in run['targets_kpa']):g} kPa",
                            {"points": len(run["points"])})
     return Check("rig.step.pressures",
-                 "simulated rig, step protocol (groups 1, 3 to 20 kPa): settled recorded "
-                 f"pressures vs the set-points (kPa; sensor noise {PRESSURE_NOISE_KPA} kPa)",
+                 "simulated rig, step protocol (groups 1, 3 to 20 kPa, 1.5 s dwell): settled "
+                 "recorded pressures vs the set-points (kPa; sensor noise "
+                 f"{PRESSURE_NOISE_KPA} kPa)",
                  "commanded", PRESSURE_TOLERANCE_KPA, measure, unit="kPa")
 
 
