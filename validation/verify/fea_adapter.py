@@ -337,3 +337,16 @@ def drucker_stable(coefficients: tuple[float, float, float], stretch_min: float 
     """fea's Drucker stability verdict for the three homogeneous modes on the range."""
     return bool(check_stability(*coefficients, stretch_min=stretch_min,
                                 stretch_max=stretch_max).stable)
+
+
+# --- an independent FE code ----------------------------------------------------------------
+
+def felupe_cylinder_stretch(n_radial: int = 3, n_theta: int = 6) -> tuple[float, float] | None:
+    """(inner stretch, pressure MPa) of FElupe's plane-strain quarter ring (quad9, u/p/J) at
+    the benchmark's pressure, or None when FElupe is not installed (the ``bench`` extra)."""
+    from fea import benchmark
+
+    if benchmark.felupe_available() is not None:
+        return None
+    result = benchmark.felupe_cylinder(n_radial, n_theta)
+    return float(result["inner_stretch"]), benchmark.CYLINDER_PRESSURE_KPA / 1000.0

@@ -13,7 +13,7 @@ import math
 import numpy as np
 
 from validation.verify import fea_adapter as fa
-from validation.verify.core import Check, Measurement
+from validation.verify.core import Check, Measurement, Skip
 
 #: Inner stretch of the shipped examples (a/A = 1.5, large strain).
 STRETCH = 1.5
@@ -150,6 +150,26 @@ def homogeneous_pressure_check(mode: str = "uniaxial") -> Check:
                  "2 W1 (l_free^2 - I1/3)", "closed form", 1e-6, measure)
 
 
+def felupe_check(tolerance: float = 1e-4, level: str = "full") -> Check:
+    """pasoro and FElupe (an independent FE code, quad9 u/p/J) on the same quarter ring."""
+    def measure() -> Measurement:
+        other = fa.felupe_cylinder_stretch()
+        if other is None:
+            raise Skip("FElupe is not installed (pip install '.[bench]')")
+        stretch_felupe, p = other
+        ours = fa.cylinder_inflation(2.0, p)
+        if not ours.converged:
+            raise RuntimeError(f"the FE solve failed: {ours.message}")
+        diff = abs(ours.stretches[-1] - stretch_felupe) / (stretch_felupe - 1.0)
+        return Measurement(diff, f"a/A = {stretch_felupe:.4g}", {
+            "pasoro": ours.stretches[-1], "felupe": stretch_felupe,
+            "closed_form": fa.closed_form_stretch("cylinder", p)})
+    return Check("fea.cylinder.plane_strain.felupe_agreement",
+                 "inner stretch of the inflated quarter ring: pasoro (P2/P1 triangles) vs FElupe "
+                 "(quad9, u/p/J) at the same pressure, relative to a/A - 1",
+                 "independent library", tolerance, measure, level=level)
+
+
 def checks() -> list[Check]:
     """This group's catalogue (quick and full)."""
     return [
@@ -164,4 +184,5 @@ def checks() -> list[Check]:
         convergence_order_check((1.4, 1.0, 0.7), level="full", suffix="_fine"),
         *(homogeneous_check(m) for m in MODE_PATHS),
         homogeneous_pressure_check("uniaxial"),
+        felupe_check(),
     ]
