@@ -20,15 +20,20 @@ def _value(row: dict) -> str:
     return "-" if row["value"] is None else f"{row['value']:.3g}"
 
 
+def _unit(row: dict) -> str:
+    return row["unit"] or "rel."
+
+
 def table(summary: dict) -> str:
     """The checks as a fixed-width table, one line each, then the failures' reasons."""
     rows = summary["checks"]
     width = max(len(r["name"]) for r in rows)
-    lines = [f"{'check':{width}}  {'status':6}  {'value':>10}  {'tolerance':>12}  {'reference'}"]
+    lines = [f"{'check':{width}}  {'status':6}  {'value':>10}  {'tolerance':>12}  {'unit':5}  "
+             "reference"]
     for r in rows:
         tol = f"{r['compare']} {r['tolerance']:.3g}"
         lines.append(f"{r['name']:{width}}  {_STATUS[r['status']]:6}  {_value(r):>10}  "
-                     f"{tol:>12}  {r['reference']}")
+                     f"{tol:>12}  {_unit(r):5}  {r['reference']}")
     for r in rows:
         if r["status"] in ("error", "skipped") and r.get("message"):
             lines.append(f"{_STATUS[r['status']]}: {r['name']}: {r['message']}")

@@ -99,12 +99,13 @@ def attitude_check() -> Check:
         from hardware.simulator.response import ModelResponse
 
         run, response = step_run(), ModelResponse()
-        worst = 0.0
+        deviations = []
         for point in run["points"]:
             measured = (point["p1_kpa"], point["p2_kpa"], point["p3_kpa"])
             truth = math.degrees(response.evaluate(measured).alpha_rad)
-            worst = max(worst, abs(point["alpha_deg"] - truth))
-        return Measurement(worst, "alpha 0-40 deg", {"points": len(run["points"])})
+            deviations.append(point["alpha_deg"] - truth)
+        return Measurement(max(abs(d) for d in deviations), "alpha 0-40 deg",
+                           {"points": len(deviations), "deviations_deg": deviations})
     return Check("rig.step.attitude",
                  "simulated rig: recorded bending angle (IMU chain) vs the commanded response "
                  "(model chain at the recorded pressures), deg", "commanded",
