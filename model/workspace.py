@@ -171,9 +171,9 @@ def plot_workspace(workspace: Workspace, path: str | Path, max_points: int = MAX
     """
     path = Path(path)
     if path.suffix.lower() != ".png":
-        raise ValueError(f"--png = {str(path)!r} is not allowed: the file name must end in .png")
+        raise ValueError(f"path = {str(path)!r} is not allowed: the file name must end in .png")
     if not path.parent.exists():
-        raise ValueError(f"--png = {str(path)!r} is not allowed: folder {path.parent} is missing")
+        raise ValueError(f"path = {str(path)!r} is not allowed: folder {path.parent} is missing")
     import matplotlib
 
     matplotlib.use("Agg")
