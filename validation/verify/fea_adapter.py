@@ -139,11 +139,16 @@ def _stretch_of_volume(analysis: str, volume: float) -> float:
     return (6.0 * volume / math.pi) ** (1 / 3) / INNER_MM
 
 
+def _solve(region: Region, material: YeohMaterial, constraints: list, loads: list,
+           steps: int) -> Any:
+    """The one place a solve is set up and run (the solver's API is being reshaped)."""
+    problem = Problem(region, {"*": material}, constraints, loads, steps=steps)
+    return solve(problem, progress=False)
+
+
 def _inflate(region: Region, supports: list[Fixed], pressure_mpa: float, steps: int
              ) -> Inflation:
-    problem = Problem(region, {"*": yeoh()}, supports, [Pressure("inner", pressure_mpa)],
-                      steps=steps)
-    sol = solve(problem, progress=False)
+    sol = _solve(region, yeoh(), supports, [Pressure("inner", pressure_mpa)], steps)
     last = sol.steps[-1] if sol.steps else None
     return Inflation(
         tuple(s.pressures_mpa["inner"] for s in sol.steps),
@@ -203,7 +208,7 @@ def block_state(mode: str, stretch: float, n: int = 2, steps: int = 3) -> BlockS
         cons.append(Fixed("y1", (1,), stretch - 1.0))
     elif mode == "pure_shear":
         cons.append(Fixed("y1", (1,)))
-    sol = solve(Problem(region, {"*": yeoh(C10, C20, 3e-6)}, cons, steps=steps), progress=False)
+    sol = _solve(region, yeoh(C10, C20, 3e-6), cons, [], steps)
     last = sol.steps[-1]
     p = np.asarray(last.p) if last.p is not None else np.zeros(1)
     return BlockState(float(last.reactions["x1"][0]), float(p.min()), float(p.max()),
