@@ -108,6 +108,28 @@ def convergence_order_check(sizes_mm: tuple[float, ...] = (2.0, 1.4, 1.0),
                  "closed form", tolerance, measure, compare=">=", level=level)
 
 
+def axisymmetric_order_check(levels: tuple[tuple[int, int], ...] = ((2, 4), (4, 8), (8, 16)),
+                             tolerance: float = 2.5) -> Check:
+    """Observed order of the sphere's stretch error on mapped axisymmetric meridians."""
+    def measure() -> Measurement:
+        p = fa.closed_form_pressure("sphere", STRETCH)
+        exact = fa.closed_form_stretch("sphere", p)
+        h, err = [], []
+        for nr, nt in levels:
+            run = fa.axisymmetric_sphere_inflation(nr, nt, p)
+            if not run.converged:
+                raise RuntimeError(f"{nr} x {nt}: {run.message}")
+            h.append((fa.OUTER_MM - fa.INNER_MM) / nr)
+            err.append(abs(run.stretches[-1] - exact))
+        slope = float(np.polyfit(np.log(h), np.log(err), 1)[0])
+        return Measurement(slope, f"radial h in [{min(h):.3g}, {max(h):.3g}] mm",
+                           {"h_mm": h, "abs_errors": err})
+    return Check("fea.sphere.axisymmetric.convergence_order",
+                 "observed order of the axisymmetric sphere's inner-stretch error under uniform "
+                 "refinement of the mapped meridian (P2: ~4)", "closed form", tolerance,
+                 measure, compare=">=")
+
+
 #: Mode -> (stretch, exponent m of P = 2 (l - l^-m) W1, stretches of the path).
 MODE_PATHS = {
     "uniaxial": (1.8, 2, lambda lam: (lam, lam**-0.5, lam**-0.5)),
@@ -178,6 +200,7 @@ def checks() -> list[Check]:
         cylinder_equilibrium_check(),
         axisymmetric_sphere_check(),
         axisymmetric_sphere_check(8, 16, tolerance=1e-4, level="full"),
+        axisymmetric_order_check(),
         sphere_check(2.5),
         sphere_check(1.25, tolerance=3e-3, level="full"),
         convergence_order_check(),
