@@ -180,3 +180,20 @@ def test_quick_run_end_to_end_in_a_subprocess():
     assert proc.returncode == 0, failed
     assert out["total"] >= 25 and out["passed"] >= 25 and out["failed"] == 0
     assert out["passed"] + out["skipped"] == out["total"]
+
+
+def test_material_checks_see_wrong_or_unstable_coefficients(monkeypatch):
+    from validation.verify import fea_adapter, materials
+
+    name = "ecoflex-00-30"
+    real = fea_adapter.refit_shipped_curve(name)
+    assert all(run_check(c).passed for c in (materials.r2_check(name),
+                                             materials.least_squares_check(name),
+                                             materials.drucker_check(name)))
+    off = dataclasses.replace(real, library=(real.library[0] * 1.1, *real.library[1:]))
+    monkeypatch.setattr(fea_adapter, "refit_shipped_curve", lambda _name: off)
+    assert run_check(materials.least_squares_check(name)).status == "failed"
+    unstable = dataclasses.replace(real, library=(0.1, -0.01, 0.0))  # softening C20 < 0
+    monkeypatch.setattr(fea_adapter, "refit_shipped_curve", lambda _name: unstable)
+    drucker = run_check(materials.drucker_check(name))
+    assert drucker.status == "failed" and drucker.value < 0
