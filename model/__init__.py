@@ -1,6 +1,7 @@
 """Closed-form model of the multi-DOF parallel soft robot (paper sections III and IV).
 
-numpy (pydantic for the specs); depends on nothing else of pasoro. Units inside: mm, N, MPa, s, radians.
+numpy (pydantic for the specs); depends on nothing else of pasoro. Units inside: mm, N,
+MPa, s, radians.
 
 Modules: ``parameters`` (robot parameters), ``kinematics`` (eqs. (1)-(3) and their inverse),
 ``pose`` (constant-curvature torsion-free platform pose), ``law`` (pressure-elongation law),

@@ -1,8 +1,9 @@
 """Every call of the verification catalogue into ``fea``, in one module.
 
-The solver's API is being reshaped (``Problem`` becomes data only and ``solve`` moves), so the
-checks never touch ``fea`` themselves: they call the small functions here, which return plain
-numbers in internal units (mm, N, MPa). A change of the fea API is then a change of this file.
+The checks never touch ``fea`` themselves: they call the small functions here, which return
+plain numbers in internal units (mm, N, MPa), so a change of the solver's API is a change of
+this file. The shipped examples' meshes come from ``geometry.verification`` through
+``validation.fea_run.build_region`` (``fea`` imports nothing of ours).
 """
 
 from __future__ import annotations
@@ -15,16 +16,19 @@ from typing import Any
 
 import numpy as np
 
-from fea import closed_form, geometries
+from fea import closed_form
 from fea.constitution import yeoh_isochoric
+from fea.job import Job
 from fea.materials import YeohMaterial
 from fea.materials import homogeneous as hom
 from fea.materials.fitting import fit_yeoh
 from fea.materials.library import available_materials, library_entry, source_data_path
 from fea.materials.stability import check_stability
 from fea.materials.testdata import read_test_data
-from fea.problem import Fixed, Pressure, Problem, Region, VolumeControl, solve
+from fea.problem import Fixed, Pressure, Problem, Region, VolumeControl
+from fea.solve import solve
 from fea.system import System
+from validation.fea_run import build_region
 
 #: The verification shell and material of the shipped examples (fea/examples/*.toml).
 INNER_MM, OUTER_MM = 5.0, 10.0
@@ -142,8 +146,8 @@ def _stretch_of_volume(analysis: str, volume: float) -> float:
 def _solve(region: Region, material: YeohMaterial, constraints: list, loads: list,
            steps: int) -> Any:
     """The one place a solve is set up and run (the solver's API is being reshaped)."""
-    problem = Problem(region, {"*": material}, constraints, loads, steps=steps)
-    return solve(problem, progress=False)
+    problem = Problem(region, {"*": material}, constraints, loads)
+    return solve(problem, Job(steps=steps))
 
 
 def _inflate(region: Region, supports: list[Fixed], pressure_mpa: float, steps: int
@@ -164,16 +168,16 @@ def _inflate(region: Region, supports: list[Fixed], pressure_mpa: float, steps: 
 def cylinder_inflation(size_mm: float, pressure_mpa: float, steps: int = 4,
                        layout: str = "mapped") -> Inflation:
     """Plane-strain quarter ring (the shipped example's mesh builder) inflated to ``p``."""
-    region = geometries.build_region("thick_cylinder", layout=layout, inner_radius_mm=INNER_MM,
-                                     outer_radius_mm=OUTER_MM, size_mm=size_mm, order=2)
+    region = build_region("thick_cylinder", layout=layout, inner_radius_mm=INNER_MM,
+                          outer_radius_mm=OUTER_MM, size_mm=size_mm, order=2)
     return _inflate(region, [Fixed("x0", (0,)), Fixed("y0", (1,))], pressure_mpa, steps)
 
 
 @cache
 def sphere_inflation(size_mm: float, pressure_mpa: float, steps: int = 4) -> Inflation:
     """3D octant shell (gmsh tetra10, the shipped example's builder) inflated to ``p``."""
-    region = geometries.build_region("thick_sphere", inner_radius_mm=INNER_MM,
-                                     outer_radius_mm=OUTER_MM, size_mm=size_mm, order=2)
+    region = build_region("thick_sphere", inner_radius_mm=INNER_MM, outer_radius_mm=OUTER_MM,
+                          size_mm=size_mm, order=2)
     return _inflate(region, [Fixed("x0", (0,)), Fixed("y0", (1,)), Fixed("z0", (2,))],
                     pressure_mpa, steps)
 
