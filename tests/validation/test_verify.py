@@ -141,11 +141,12 @@ def test_every_quick_check_name_unique_and_levels_select():
     assert all(c.level == "quick" for c in quick)
 
 
-def _robot_results(tmp_path, alpha_offset_deg: float, name: str = "robot_one_group"):
+def _robot_results(tmp_path, alpha_offset_deg: float, name: str = "robot_one_group",
+                   theta_offset_deg: float = 0.0):
     p_kpa = np.array([[p, 0.0, 0.0] for p in (0, 10, 20, 30, 40)] + [[70.0, 0.0, 0.0]])
     r = chain.forward(p_kpa[:-1] / KPA_PER_MPA)
     alpha = [*(np.degrees(r.alpha_rad) + alpha_offset_deg), 99.0]
-    theta = [*np.degrees(r.theta_rad), 0.0]
+    theta = [*(np.degrees(r.theta_rad) + theta_offset_deg), 0.0]
     path = tmp_path / f"{name}.json"
     path.write_text(json.dumps({"case": name, "pressures_kpa": p_kpa.tolist(),
                                 "alpha_deg": alpha, "theta_deg": theta}))
@@ -153,16 +154,19 @@ def _robot_results(tmp_path, alpha_offset_deg: float, name: str = "robot_one_gro
 
 
 def test_fea_vs_model_reads_results_and_reports_difference_and_range(tmp_path, capsys):
-    results = _robot_results(tmp_path, 3.0)
+    results = _robot_results(tmp_path, 3.0, theta_offset_deg=-5.0)
     code, out = run_json(capsys, "--only", "fea-vs-model.*", "--results", str(results))
     assert code == 0
-    (row,) = out["checks"]
+    row, theta = out["checks"]
     assert row["name"] == "fea-vs-model.robot.robot_one_group.alpha" and row["passed"]
+    assert theta["name"] == "fea-vs-model.robot.robot_one_group.theta" and theta["passed"]
+    # theta compared only where the robot is bent (the 0 kPa state is straight)
+    assert theta["value"] == pytest.approx(5.0, abs=1e-9)
     assert row["value"] == pytest.approx(3.0, abs=1e-9)
     assert row["details"]["alpha_rmse_deg"] == pytest.approx(3.0, abs=1e-9)
     # the 70 kPa state lies outside the law's range: excluded and counted, not compared
     assert row["details"]["states"] == 5 and row["details"]["states_outside_law"] == 1
-    assert row["details"]["theta_max_abs_diff_deg"] == pytest.approx(0.0, abs=1e-9)
+    assert row["details"]["theta_max_abs_diff_deg"] == pytest.approx(5.0, abs=1e-9)
     assert "P in [0, 40] kPa" in row["valid_range"]
     (tmp_path / "far").mkdir()
     far = fea_vs_model.checks(_robot_results(tmp_path / "far", 25.0, "far"))

@@ -8,10 +8,11 @@ any ``*.json`` in DIR (searched recursively) holding one object with
 - ``alpha_deg`` and ``theta_deg``: the FEA platform attitude at those states (deg);
 - optional ``case`` (a name; default the file's stem).
 
-Each file gives a check comparing ``alpha`` with :func:`model.chain.forward` at the same
-pressures (the paper's law, default robot). It reports the largest difference, RMSE and the
-range where the comparison is valid: pressures inside the law's range, and theta only where
-the bend is at least :data:`THETA_MIN_ALPHA_DEG` (theta is undefined for a straight robot).
+Each file gives two checks comparing ``alpha`` and ``theta`` with :func:`model.chain.forward`
+at the same pressures (the paper's law, default robot). It reports the largest difference,
+RMSE and the range where the comparison is valid: pressures inside the law's range, and
+theta only where the bend is at least :data:`THETA_MIN_ALPHA_DEG` (theta is undefined for a
+straight robot).
 The tolerance is an agreement band between two models, not a verification bound.
 """
 
@@ -31,6 +32,8 @@ from validation.verify.core import Check, Measurement, Skip
 ALPHA_BAND_DEG = 10.0
 #: Below this bend the bending direction theta is not compared.
 THETA_MIN_ALPHA_DEG = 2.0
+#: Largest |theta_FEA - theta_model| (deg) counted as agreement, where theta is compared.
+THETA_BAND_DEG = 10.0
 
 
 def _load(path: Path) -> dict:
@@ -70,15 +73,24 @@ def compare(data: dict) -> Measurement:
                        })
 
 
-def _check(name: str, path: Path | None) -> Check:
+def _theta(data: dict) -> Measurement:
+    m = compare(data)
+    if m.details["theta_max_abs_diff_deg"] is None:
+        raise Skip(f"no FEA state bent by >= {THETA_MIN_ALPHA_DEG:g} deg: theta undefined")
+    return Measurement(m.details["theta_max_abs_diff_deg"], m.valid_range, m.details)
+
+
+def _check(name: str, path: Path | None, quantity: str = "alpha") -> Check:
     def measure() -> Measurement:
         if path is None:
             raise Skip("no --results DIR given: the robot FEA results are not computed here")
-        return compare(_load(path))
-    return Check(f"fea-vs-model.robot.{name}.alpha",
-                 "platform bending angle of the robot FEA vs model.chain.forward at the same "
+        data = _load(path)
+        return compare(data) if quantity == "alpha" else _theta(data)
+    what = "bending angle alpha" if quantity == "alpha" else "bending direction theta"
+    return Check(f"fea-vs-model.robot.{name}.{quantity}",
+                 f"platform {what} of the robot FEA vs model.chain.forward at the same "
                  "pressures (deg; an agreement band, see valid_range and details)", "model",
-                 ALPHA_BAND_DEG, measure, unit="deg")
+                 ALPHA_BAND_DEG if quantity == "alpha" else THETA_BAND_DEG, measure, unit="deg")
 
 
 def checks(results_dir: str | Path | None = None) -> list[Check]:
@@ -92,7 +104,7 @@ def checks(results_dir: str | Path | None = None) -> list[Check]:
             name = str(json.loads(path.read_text(encoding="utf-8")).get("case") or path.stem)
         except (json.JSONDecodeError, UnicodeDecodeError, AttributeError):
             continue  # not a result file (other JSON in the results tree)
-        out.append(_check(name, path))
+        out += [_check(name, path), _check(name, path, "theta")]
     if not out:
         def none() -> Measurement:
             raise Skip(f"no robot result (*.json with pressures_kpa, alpha_deg, theta_deg) in "
