@@ -68,6 +68,19 @@ def least_squares_check(name: str) -> Check:
                  "independent library", 1e-6, measure)
 
 
+def reproducible_check(name: str) -> Check:
+    def measure() -> Measurement:
+        fit = fa.refit_shipped_curve(name)
+        scale = max(abs(c) for c in fit.library)
+        diff = max(abs(a - b) for a, b in zip(fit.refit, fit.library, strict=True)) / scale
+        return Measurement(diff, "", {"refit": list(fit.refit), "library": list(fit.library),
+                                      "refit_r2": fit.r2})
+    return Check(f"materials.{name}.reproducible",
+                 f"fea's fit of {name}'s shipped curve, rerun with the library's settings, "
+                 "reproduces the stored coefficients (library.json is up to date)",
+                 "round trip", 1e-9, measure)
+
+
 def drucker_check(name: str, stretch_min: float = 1 / 3, stretch_max: float = 3.0) -> Check:
     """Drucker stability: the energy's Hessian in log strains is positive on the isochoric
     plane, by finite differences on a grid of the three modes, and fea agrees."""
@@ -114,8 +127,9 @@ def _min_isochoric_stiffness(mode: str, lam: float, c: tuple[float, float, float
 
 
 def checks() -> list[Check]:
-    """This group's catalogue: three checks per shipped curve."""
+    """This group's catalogue: four checks per shipped curve."""
     out = []
     for name in fa.shipped_curves():
-        out += [r2_check(name), least_squares_check(name), drucker_check(name)]
+        out += [r2_check(name), least_squares_check(name), reproducible_check(name),
+                drucker_check(name)]
     return out
