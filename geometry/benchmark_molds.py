@@ -1,6 +1,6 @@
 """Molds benchmark: the full robot mold set, timed, against a gmsh/OCC peer of the same step.
 
-``python -m geometry.benchmark_molds [--json]``. Measures, in one run:
+Part of ``pasoro geometry bench``. Measures, in one run:
 
 * ``molds``: the robot's mold set (one FAE set, three casts: outer mold halves + base, three
   wax cores, three two-half core molds) built, checked (watertight, volumes, walls,
@@ -13,11 +13,12 @@ Units: seconds, mm^3.
 
 from __future__ import annotations
 
-import argparse
-import json
+import math
 import tempfile
 import time
 from pathlib import Path
+
+from geometry.progress import Progress, heartbeat, quiet
 
 #: Issue 3's budget for the full robot mold set (s, 2 cores).
 MOLDS_BUDGET_S = 30.0
@@ -25,17 +26,15 @@ MOLDS_BUDGET_S = 30.0
 
 def _occ_block_minus_envelope(polygon, hx: float, hy: float, z_lo: float, z_hi: float) -> dict:
     """The outer mold's main boolean in gmsh OCC: block minus revolved envelope, two halves."""
-    import gmsh
+    from geometry.solids import gmsh_session
 
-    gmsh.initialize()
-    try:
-        gmsh.option.setNumber("General.Terminal", 0)
+    with gmsh_session() as gmsh:
         occ = gmsh.model.occ
         start = time.perf_counter()
         pts = [occ.addPoint(r, 0.0, z) for r, z in polygon]
         lines = [occ.addLine(pts[i], pts[(i + 1) % len(pts)]) for i in range(len(pts))]
         face = occ.addPlaneSurface([occ.addCurveLoop(lines)])
-        rev = occ.revolve([(2, face)], 0, 0, 0, 0, 0, 1, 2 * 3.141592653589793)
+        rev = occ.revolve([(2, face)], 0, 0, 0, 0, 0, 1, 2 * math.pi)
         envelope = [(d, t) for d, t in rev if d == 3]
         block = occ.addBox(-hx, -hy, z_lo, 2 * hx, 2 * hy, z_hi - z_lo)
         mold, _ = occ.cut([(3, block)], envelope)
@@ -46,8 +45,6 @@ def _occ_block_minus_envelope(polygon, hx: float, hy: float, z_lo: float, z_hi: 
         occ.synchronize()
         seconds = time.perf_counter() - start
         volume = sum(occ.getMass(d, t) for d, t in a + b)
-    finally:
-        gmsh.finalize()
     return {"seconds": seconds, "volume_mm3": volume}
 
 
@@ -62,7 +59,7 @@ def _manifold_block_minus_envelope(polygon, hx, hy, z_lo, z_hi, segments: int) -
     return {"seconds": time.perf_counter() - start, "volume_mm3": volume}
 
 
-def molds(repeats: int = 3) -> dict:
+def molds(repeats: int = 3, progress: Progress | None = None) -> dict:
     """Time the robot's full mold set and the outer-mold boolean against gmsh/OCC."""
     from geometry import profile
     from geometry.mold import build_for, export_mold_set
@@ -73,12 +70,14 @@ def molds(repeats: int = 3) -> dict:
     settings = MoldSettings()
     times, build_times = [], []
     report: dict = {}
-    for _ in range(repeats):
+    say = progress or quiet
+    for k in range(repeats):
         start = time.perf_counter()
-        mold_set = build_for(DEFAULT_GEOMETRY, "robot", settings)
-        build_times.append(time.perf_counter() - start)
-        with tempfile.TemporaryDirectory() as tmp:
-            parts = export_mold_set(mold_set, Path(tmp), settings, prefix="robot_")
+        with heartbeat(say, "bench molds", k, repeats, f"robot mold set {k + 1}/{repeats}"):
+            mold_set = build_for(DEFAULT_GEOMETRY, "robot", settings)
+            build_times.append(time.perf_counter() - start)
+            with tempfile.TemporaryDirectory() as tmp:
+                parts = export_mold_set(mold_set, Path(tmp), settings, prefix="robot_")
         times.append(time.perf_counter() - start)
         report = {
             "unique_parts": len(parts),
@@ -99,7 +98,9 @@ def molds(repeats: int = 3) -> dict:
         ),
         key=lambda r: r["seconds"],
     )
-    peer = _occ_block_minus_envelope(polygon, hx, hy, z_lo, z_hi)
+    with heartbeat(say, "bench molds", repeats, repeats + 1, "gmsh OCC peer"):
+        peer = _occ_block_minus_envelope(polygon, hx, hy, z_lo, z_hi)
+    say("bench molds", repeats + 1, repeats + 1, "done")
     return {
         "problem": "robot mold set: 3 x FAE (3 layers), default geometry",
         "repeats": repeats,
@@ -117,20 +118,3 @@ def molds(repeats: int = 3) -> dict:
             "gmsh_occ_volume_mm3": peer["volume_mm3"],
         },
     }
-
-
-def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--json", action="store_true", help="print one JSON object")
-    parser.add_argument("--repeats", type=int, default=3, help="timed repetitions (min taken)")
-    args = parser.parse_args(argv)
-    result = molds(args.repeats)
-    if args.json:
-        print(json.dumps(result))
-    else:
-        for key, value in result.items():
-            print(f"{key}: {value}")
-
-
-if __name__ == "__main__":
-    main()

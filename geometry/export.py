@@ -8,11 +8,15 @@ unmatched interior faces and an open or non-manifold surface.
 
 from __future__ import annotations
 
+import contextlib
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from geometry.mesh import MeshSettings
+from geometry.parameters import FAEParameters, ParameterError, RobotGeometryParameters
+from geometry.progress import Progress, heartbeat, quiet
 from geometry.solids import BuiltModel
 
 
@@ -75,121 +79,102 @@ def export_stl(built: BuiltModel, out_dir: str | Path, prefix: str) -> list[dict
 
 
 def build_outputs(
-    params: Any,
+    params: RobotGeometryParameters,
     what: str,
     out_dir: str | Path,
-    size_mm: float | None = None,
-    thin_elements: int = 2,
+    settings: MeshSettings | None = None,
+    *,
     preview: bool = True,
-    wire_elements: int | None = None,
+    progress: Progress | None = None,
 ) -> dict[str, Any]:
     """Build one of ``fau`` / ``fae`` / ``robot``: solids, STL, tetra10 mesh, (FAU/FAE) the
-    axisymmetric triangle6 mesh, and a PNG preview, all in ``out_dir``; return the report.
+    axisymmetric triangle6 mesh, and (``preview``) a PNG, all in ``out_dir``; return the
+    report. Volumes in mm^3, areas in mm^2.
 
-    ``params`` is a :class:`geometry.parameters.RobotGeometryParameters`. Volumes in mm^3,
-    areas in mm^2.
+    The tetra10 count is estimated first (:mod:`geometry.mesh_budget`): beyond
+    ``settings.max_elements`` a ``ParameterError`` names the setting, before any CAD work.
+    ``progress`` gets ``("build <what>", step, steps, stage name)``, also every second while
+    gmsh meshes.
     """
-    from geometry import mesh
-    from geometry.parameters import FAEParameters
+    from geometry import mesh_budget
 
-    size = mesh._check_size(mesh.DEFAULT_SIZE_MM if size_mm is None else size_mm)
     if what not in ("fau", "fae", "robot"):
-        raise ValueError(f"--what = {what!r} is not allowed: one of fau, fae, robot, all")
+        raise ParameterError("what", what, "one of fau, fae, robot")
+    m = settings if settings is not None else MeshSettings()
+    estimate = mesh_budget.check_element_budget(params, what, m.size_mm, m.thin_elements,
+                                                m.wire_elements, m.max_elements)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    fau = params.fae.fau
-    fae = FAEParameters(fau=fau, layers=1) if what == "fau" else params.fae
-    with Stages(f"geometry build {what}", 5 if what != "robot" else 4, "CAD") as stage:
-        wire = mesh.WIRE_ELEMENTS if wire_elements is None else wire_elements
-        result = _build(params, what, out, fae, size, (thin_elements, wire), preview, stage)
+    fae = FAEParameters(fau=params.fae.fau, layers=1) if what == "fau" else params.fae
+    steps = ["CAD", "tetra10 mesh", "STL"]
+    steps += ["axisymmetric mesh"] if what != "robot" else []
+    steps += ["preview"] if preview else []
+    report = progress or quiet
+    result = _build(params, what, out, fae, m, preview, _Steps(report, f"build {what}", steps))
+    result["mesh"]["estimated_elements"] = round(estimate.total)
     return result
 
 
-class Stages:
-    """A rich progress bar on stderr, one step per stage (CAD, mesh, STL, ...); calling it
-    finishes the current stage and names the next. Shared by ``build`` and ``mold``."""
+class _Steps:
+    """Numbered stages of one build for the progress callback; ``long(name)`` keeps a
+    heartbeat while a single gmsh call runs."""
 
-    def __init__(self, label: str, total: int, first: str) -> None:
-        from rich.console import Console
-        from rich.progress import (
-            BarColumn,
-            MofNCompleteColumn,
-            Progress,
-            TextColumn,
-            TimeElapsedColumn,
-        )
+    def __init__(self, progress: Progress, stage: str, names: list[str]) -> None:
+        self.progress, self.stage, self.names, self.done = progress, stage, names, 0
 
-        self.progress = Progress(
-            TextColumn(f"{label}: {{task.description}}"), BarColumn(),
-            MofNCompleteColumn(), TimeElapsedColumn(), console=Console(stderr=True),
-            transient=True,
-        )
-        self.task = self.progress.add_task(first, total=total)
+    def __call__(self, name: str) -> contextlib.AbstractContextManager[None]:
+        index = self.names.index(name)
+        self.done = index
+        return heartbeat(self.progress, self.stage, index, len(self.names), name)
 
-    def __enter__(self) -> Stages:
-        self.progress.start()
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.progress.stop()
-
-    def __call__(self, next_description: str) -> None:
-        self.progress.update(self.task, advance=1, description=next_description)
-
-    def add(self, steps: int) -> None:
-        """Add ``steps`` to the total (stages whose count is known only later)."""
-        total = self.progress.tasks[0].total or 0
-        self.progress.update(self.task, total=total + steps)
+    def finish(self) -> None:
+        self.progress(self.stage, len(self.names), len(self.names), "done")
 
 
-def _build(params: Any, what: str, out: Path, fae: Any, size: float,
-           resolution: tuple[int, int], preview: bool, stage: Stages) -> dict[str, Any]:
-    """``resolution``: (elements through the thin walls, elements around the wire)."""
+def _build(params: RobotGeometryParameters, what: str, out: Path, fae: FAEParameters,
+           m: MeshSettings, preview: bool, step: _Steps) -> dict[str, Any]:
     from geometry import mesh, profile, solids
-
-    thin_elements, wire_elements = resolution
 
     fau = params.fae.fau
     with solids.gmsh_session():
-        if what == "fau":
-            built = solids.build_fau_model(fau)
-        elif what == "fae":
-            built = solids.build_fae_model(fae)
-        else:
-            built = solids.build_robot_model(params)
-        solids.require_clear_channels(built.channel_clearance)
-        cad = {
-            "silicone_volume_mm3": solids.physical_volume_mm3(built, "silicone"),
-            "coil_volume_mm3": solids.physical_volume_mm3(built, "coil"),
-            "cavity_areas_mm2": {
-                k: solids.physical_area_mm2(built, k)
-                for k in built.surfaces if k.startswith("cavity_")
-            },
-        }
-        stage("tetra10 mesh")
-        thin = mesh.apply_mesh_size(built, size, thin_elements, wire_elements=wire_elements)
-        report = mesh.generate(built, 3, out / f"{what}.msh")
-        stage("STL")
-        parts = export_stl(built, out, what)
+        with step("CAD"):
+            if what == "fau":
+                built = solids.build_fau_model(fau)
+            elif what == "fae":
+                built = solids.build_fae_model(fae)
+            else:
+                built = solids.build_robot_model(params)
+            solids.require_clear_channels(built.channel_clearance)
+            cad = {
+                "silicone_volume_mm3": solids.physical_volume_mm3(built, "silicone"),
+                "coil_volume_mm3": solids.physical_volume_mm3(built, "coil"),
+                "cavity_areas_mm2": {
+                    k: solids.physical_area_mm2(built, k)
+                    for k in built.surfaces if k.startswith("cavity_")
+                },
+            }
+        with step("tetra10 mesh"):
+            thin = mesh.apply_mesh_size(built, m.size_mm, m.thin_elements,
+                                        wire_elements=m.wire_elements)
+            report = mesh.generate(built, 3, out / f"{what}.msh")
+        with step("STL"):
+            parts = export_stl(built, out, what)
         built_info = {
-            "volumes": sorted(built.volumes),
-            "surfaces": sorted(built.surfaces),
             "cavity_volumes_mm3": built.cavity_volumes_mm3,
             "channel_overlap_mm3": built.channel_clearance,
         }
     files = [report.path] + [p["path"] for p in parts]
     axisym = None
     if what in ("fau", "fae"):
-        stage("axisymmetric mesh")
-        with solids.gmsh_session():
+        with step("axisymmetric mesh"), solids.gmsh_session():
             b2 = mesh.build_axisymmetric_model(fae)
-            mesh.apply_mesh_size(b2, size, thin_elements, dim=2)
+            mesh.apply_mesh_size(b2, m.size_mm, m.thin_elements, dim=2)
             axisym = mesh.generate(b2, 2, out / f"{what}_axisym.msh").as_dict()
         files.append(axisym["path"])
-    stage("preview")
     if preview:
-        files.append(render_preview_safe(parts, out / f"{what}.png"))
-    stage("done")
+        with step("preview"):
+            files.append(render_preview_safe(parts, out / f"{what}.png"))
+    step.finish()
     layers = fae.layers if what != "robot" else params.fae.layers
     n_fae = 3 if what == "robot" else 1
     interfaces = n_fae * (layers - 1)
@@ -211,8 +196,8 @@ def _build(params: Any, what: str, out: Path, fae: Any, size: float,
         / profile.ring_connection_area_mm2(fau),
         "plane_connections": interfaces,
         "channel_overlap_mm3": built_info["channel_overlap_mm3"],
-        "mesh": {**report.as_dict(), "size_mm": size, "thin_wall_size_mm": thin,
-                 "wire_elements": wire_elements},
+        "mesh": {**report.as_dict(), "size_mm": m.size_mm, "thin_wall_size_mm": thin,
+                 "wire_elements": m.wire_elements},
         "axisymmetric_mesh": axisym,
         "parts": parts,
     }

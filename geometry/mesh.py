@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 
 from geometry import profile
-from geometry.parameters import FAEParameters
+from geometry.parameters import FAEParameters, ParameterError
 from geometry.solids import BuiltModel
 
 #: gmsh element type codes
@@ -80,20 +80,51 @@ def scaled_jacobian(corners: np.ndarray) -> np.ndarray:
     return scale * det / np.max(products, axis=0)
 
 
-def _check_size(size_mm: float) -> float:
-    if isinstance(size_mm, bool) or not isinstance(size_mm, int | float) or not (
-        math.isfinite(size_mm) and 0.05 <= size_mm <= 50
-    ):
-        raise ValueError(f"--size-mm = {size_mm!r} is not allowed: a number in [0.05, 50] mm")
-    return float(size_mm)
-
-
-#: Default global element size (mm) and elements around the coil wire's circumference.
-#: 12 keeps the faceted (inscribed) wire within ~3.5 % of the CAD coil volume (5 lost 20 %);
-#: it costs 2.5x the FAE's elements (README has the measurements).
+#: Default global element size (mm) and elements around the coil wire's circumference
+#: (12 keeps the meshed coil within ~3.5 % of the CAD volume; docs/geometry.md).
 DEFAULT_SIZE_MM = 2.5
 WIRE_ELEMENTS = 12
 AXISYM_WIRE_ELEMENTS = 8
+#: Largest global element size (mm): beyond it the curvature and thin-wall sizes decide alone.
+MAX_SIZE_MM = 50.0
+#: Default limit on the estimated tetra10 count (about 1.1 GB of memory per million
+#: elements measured in gmsh + export, docs/geometry.md): 10 M fits a 16 GB machine.
+MAX_ELEMENTS = 10_000_000
+
+
+def check_size(size_mm: float) -> float:
+    """``size_mm`` as a float, or ``ParameterError``: a finite number in (0, 50] mm."""
+    if isinstance(size_mm, bool) or not isinstance(size_mm, int | float) or not (
+        math.isfinite(size_mm) and 0 < size_mm <= MAX_SIZE_MM
+    ):
+        raise ParameterError("size_mm", size_mm, f"a number in (0, {MAX_SIZE_MM:g}] mm")
+    return float(size_mm)
+
+
+@dataclass(frozen=True)
+class MeshSettings:
+    """Resolution of the tetra10 mesh (the ``[mesh]`` table).
+
+    Attributes:
+        size_mm: global element size, mm.
+        thin_elements: quadratic elements through the thin expansion membrane.
+        wire_elements: elements around the coil wire's circumference (curvature sizing).
+        max_elements: refuse a mesh whose estimated tetra10 count exceeds this
+            (:func:`geometry.mesh_budget.check_element_budget`).
+    """
+
+    size_mm: float = DEFAULT_SIZE_MM
+    thin_elements: int = 2
+    wire_elements: int = WIRE_ELEMENTS
+    max_elements: int = MAX_ELEMENTS
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "size_mm", check_size(self.size_mm))
+        for name, lo, hi in (("thin_elements", 1, 6), ("wire_elements", 3, 24),
+                             ("max_elements", 1000, 10**9)):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi:
+                raise ParameterError(name, value, f"integer in [{lo}, {hi}]")
 
 
 def apply_mesh_size(
@@ -111,7 +142,7 @@ def apply_mesh_size(
     """
     import gmsh
 
-    size = _check_size(size_mm)
+    size = check_size(size_mm)
     thin = min(size, built.thin_wall_mm / thin_elements)
     fld = gmsh.model.mesh.field
     boxes = []
@@ -138,8 +169,8 @@ def apply_mesh_size(
         gmsh.option.setNumber("Mesh.MeshSizeFromCurvature", wire_elements)
         gmsh.option.setNumber("Mesh.MeshSizeFromPoints", 0)
     else:
-        # 2D: curvature sizing made gmsh's 1D meshing of this geo model take ~120 s (measured);
-        # the wire circles carry point sizes instead (AXISYM_WIRE_ELEMENTS per circle).
+        # 2D: curvature sizing is slow on this geo model (docs/geometry.md); the wire
+        # circles carry point sizes instead (AXISYM_WIRE_ELEMENTS per circle).
         gmsh.option.setNumber("Mesh.MeshSizeFromCurvature", 0)
         gmsh.option.setNumber("Mesh.MeshSizeFromPoints", 1)
     gmsh.option.setNumber("Mesh.MeshSizeExtendFromBoundary", 1)
@@ -152,9 +183,8 @@ def generate(built: BuiltModel, dim: int = 3, path: str | Path | None = None) ->
 
     gmsh.option.setNumber("Mesh.Algorithm", 6)
     gmsh.option.setNumber("Mesh.Algorithm3D", 10 if dim == 3 else 1)
-    # Straight-sided quadratic elements: projecting mid-edge nodes onto the spline coil and
-    # the folds took 3x the meshing time here and left inverted elements (minSJ < 0), see
-    # README; the geometry error is the linear facets' chordal error.
+    # Straight-sided quadratic elements: curved ones on the spline coil cost more time and
+    # left inverted elements (docs/geometry.md); the error is the facets' chordal error.
     gmsh.option.setNumber("Mesh.ElementOrder", 2)
     gmsh.option.setNumber("Mesh.SecondOrderLinear", 1)
     gmsh.model.mesh.generate(dim)

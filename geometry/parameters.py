@@ -26,9 +26,7 @@ a ``ValueError`` naming the parameters, their values and the allowed range.
 from __future__ import annotations
 
 import math
-import tomllib
-from dataclasses import dataclass, field, fields, replace
-from pathlib import Path
+from dataclasses import dataclass, field
 from typing import Any
 
 from model.parameters import RobotParameters
@@ -37,38 +35,55 @@ from model.parameters import RobotParameters
 CASTABLE_MIN_WALL_MM = 1.0
 
 
+#: Largest length any geometry parameter may take (mm): beyond it nothing is castable or
+#: printable on a bench, and a typo such as 1e9 is refused by the key that carries it.
+MAX_LENGTH_MM = 500.0
+
+
+class ParameterError(ValueError):
+    """A parameter outside its allowed range; names the core's own field.
+
+    ``field`` is the dataclass field (``coil_diameter_mm``, ``platform_thickness_mm``),
+    ``value`` the value given and ``reason`` what is allowed. The spec maps the field to the
+    TOML key or flag the value came from.
+    """
+
+    def __init__(self, field: str, value: Any, reason: str) -> None:
+        self.field, self.value, self.reason = field, value, reason
+        super().__init__(f"{field} = {value!r} is not allowed: {reason}")
+
+
 def _number(name: str, value: Any) -> float:
     if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
-        raise ValueError(f"{name} = {value!r} is not allowed: must be a finite number")
+        raise ParameterError(name, value, "must be a finite number")
     return float(value)
 
 
-def _positive(name: str, value: Any) -> float:
+def _positive(name: str, value: Any, hi: float = MAX_LENGTH_MM) -> float:
     v = _number(name, value)
-    if v <= 0:
-        raise ValueError(f"{name} = {value!r} is not allowed: must be > 0")
+    if not 0 < v <= hi:
+        raise ParameterError(name, value, f"must be in (0, {hi:g}] mm")
     return v
 
 
 def _castable(name: str, value: Any, min_wall_mm: float) -> float:
     v = _positive(name, value)
     if v < min_wall_mm - 1e-12:
-        raise ValueError(
-            f"{name} = {v} mm is not allowed: a silicone wall must be >= "
-            f"{min_wall_mm} mm to be castable"
+        raise ParameterError(
+            name, value, f"a silicone wall must be >= {min_wall_mm} mm to be castable"
         )
     return v
 
 
 def _integer(name: str, value: Any, lo: int, hi: int) -> int:
     if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi:
-        raise ValueError(f"{name} = {value!r} is not allowed: integer in [{lo}, {hi}]")
+        raise ParameterError(name, value, f"integer in [{lo}, {hi}]")
     return int(value)
 
 
-def _need(condition: bool, message: str) -> None:
+def _need(condition: bool, name: str, value: Any, reason: str) -> None:
     if not condition:
-        raise ValueError(message)
+        raise ParameterError(name, value, reason)
 
 
 @dataclass(frozen=True)
@@ -112,7 +127,7 @@ class FAUParameters:
         tp = _castable("plate_thickness_mm", self.plate_thickness_mm, m)
         ts = _castable("side_wall_thickness_mm", self.side_wall_thickness_mm, m)
         he = _positive("expansion_zone_height_mm", self.expansion_zone_height_mm)
-        te = _castable("expansion_wall_thickness_mm", self.expansion_wall_thickness_mm, m)
+        _castable("expansion_wall_thickness_mm", self.expansion_wall_thickness_mm, m)
         n = _integer("fold_count", self.fold_count, 1, 20)
         d = _positive("fold_depth_mm", self.fold_depth_mm)
         dw = _positive("wire_diameter_mm", self.wire_diameter_mm)
@@ -121,56 +136,57 @@ class FAUParameters:
         di = _positive("inlet_diameter_mm", self.inlet_diameter_mm)
         R = D / 2
         _need(
-            ts < R - m,
-            f"side_wall_thickness_mm = {ts} with outer_diameter_mm = {D} is not allowed: the "
-            f"wall must leave a cavity of radius >= min_wall_mm = {m}; allowed "
-            f"side_wall_thickness_mm < {R - m:g}",
+            ts < R - m, "side_wall_thickness_mm", self.side_wall_thickness_mm,
+            f"with outer_diameter_mm = {D:g} the wall must leave a cavity of radius >= "
+            f"min_wall_mm = {m}; allowed side_wall_thickness_mm < {R - m:g}",
         )
-        ring = h - 2 * tp - 2 * he
         _need(
-            ring > 0,
-            f"height_mm = {h}, plate_thickness_mm = {tp}, expansion_zone_height_mm = {he} are "
-            f"not allowed: no room for the thick side wall; allowed height_mm > "
+            h > 2 * tp + 2 * he, "height_mm", self.height_mm,
+            f"no room for the thick side wall with plate_thickness_mm = {tp:g} and "
+            f"expansion_zone_height_mm = {he:g}; allowed height_mm > "
             f"2*plate_thickness_mm + 2*expansion_zone_height_mm = {2 * tp + 2 * he:g}",
         )
         w = self.fold_wall_width_mm
         _need(
-            w < ts,
-            f"expansion_wall_thickness_mm = {te}, fold_depth_mm = {d}, fold_count = {n}, "
-            f"expansion_zone_height_mm = {he} are not allowed: the folded membrane is "
-            f"{w:.3f} mm wide horizontally; allowed: narrower than side_wall_thickness_mm = "
-            f"{ts} (use shallower or fewer folds or a thinner membrane)",
+            w < ts, "expansion_wall_thickness_mm", self.expansion_wall_thickness_mm,
+            f"with fold_depth_mm = {d:g}, fold_count = {n}, expansion_zone_height_mm = "
+            f"{he:g} the folded membrane is {w:.3f} mm wide horizontally; allowed: narrower "
+            f"than side_wall_thickness_mm = {ts:g} (use shallower or fewer folds or a "
+            "thinner membrane)",
         )
         _need(
-            d + w < R - m,
-            f"fold_depth_mm = {d} is not allowed: the folds would reach the axis; need "
-            f"fold_depth_mm + membrane width ({w:.3f}) < {R - m:g}",
+            d + w < R - m, "fold_depth_mm", self.fold_depth_mm,
+            f"the folds would reach the axis; need fold_depth_mm + membrane width "
+            f"({w:.3f}) < {R - m:g}",
         )
-        # Spring coil inside the thick side wall, with castable silicone all around.
+        # The wire must fit in the side wall with castable silicone on both sides; checked
+        # before the coil diameter so a thick wire is blamed, not the coil it cannot fit.
+        _need(
+            dw <= ts - 2 * m, "wire_diameter_mm", self.wire_diameter_mm,
+            f"the wire must fit in side_wall_thickness_mm = {ts:g} with min_wall_mm = {m:g} "
+            f"of silicone on both sides; allowed wire_diameter_mm in (0, {ts - 2 * m:g}]",
+        )
         rw, ri = dw / 2, R - ts
         lo, hi = 2 * (ri + m + rw), 2 * (R - m - rw)
         _need(
-            lo <= dc <= hi,
-            f"coil_diameter_mm = {dc} with wire_diameter_mm = {dw} is not allowed: the coil "
-            f"must lie inside the side wall with >= {m} mm silicone on both sides; allowed "
-            f"coil_diameter_mm in [{lo:g}, {hi:g}]",
+            lo <= dc <= hi, "coil_diameter_mm", self.coil_diameter_mm,
+            f"with wire_diameter_mm = {dw:g} the coil must lie inside the side wall with >= "
+            f"{m} mm silicone on both sides; allowed coil_diameter_mm in [{lo:g}, {hi:g}]",
         )
         _need(
-            pc >= dw + m,
-            f"coil_pitch_mm = {pc} is not allowed: silicone between turns must be castable; "
-            f"need coil_pitch_mm >= wire_diameter_mm + min_wall_mm = {dw + m:g}",
+            pc >= dw + m, "coil_pitch_mm", self.coil_pitch_mm,
+            f"silicone between turns must be castable; need coil_pitch_mm >= "
+            f"wire_diameter_mm + min_wall_mm = {dw + m:g}",
         )
         span = self.coil_span_mm
         _need(
-            span >= pc,
-            f"coil_pitch_mm = {pc} is not allowed: the coil needs at least one turn in the "
-            f"thick wall, whose usable height is {span:g} mm; allowed coil_pitch_mm <= "
-            f"{span:g} (or a taller side wall)",
+            span >= pc, "coil_pitch_mm", self.coil_pitch_mm,
+            f"the coil needs at least one turn in the thick wall, whose usable height is "
+            f"{span:g} mm; allowed coil_pitch_mm <= {span:g} (or a taller side wall)",
         )
         _need(
-            di / 2 <= ri - m,
-            f"inlet_diameter_mm = {di} is not allowed: must be <= {2 * (ri - m):g} "
-            "(inside the cavity with a castable margin)",
+            di / 2 <= ri - m, "inlet_diameter_mm", self.inlet_diameter_mm,
+            f"must be <= {2 * (ri - m):g} (inside the cavity with a castable margin)",
         )
 
     # -- derived sizes (mm) -------------------------------------------------------------
@@ -250,7 +266,7 @@ class FAEParameters:
 
     def __post_init__(self) -> None:
         f = self.fau
-        _need(isinstance(f, FAUParameters), f"fau = {f!r} is not allowed: FAUParameters")
+        _need(isinstance(f, FAUParameters), "fau", f, "must be FAUParameters")
         n = _integer("layers", self.layers, 1, 10)
         dch = _positive("channel_diameter_mm", self.channel_diameter_mm)
         m, R, ri = f.min_wall_mm, f.outer_radius_mm, f.side_wall_inner_radius_mm
@@ -262,17 +278,15 @@ class FAEParameters:
         rch = _positive("channel_radius_mm", self.channel_radius_mm)
         if n > 1:
             _need(
-                lo <= rch + 1e-9 and rch <= hi + 1e-9,
-                f"channel_radius_mm = {rch:g} with channel_diameter_mm = {dch} is not allowed: "
-                f"the channel would cross a cavity or the coil; allowed channel_radius_mm in "
-                f"[{lo:g}, {hi:g}] (cavity wall at r = {ri:g}, coil at r = {rc:g} mm, "
-                f">= {m} mm silicone around the channel)",
+                lo <= rch + 1e-9 and rch <= hi + 1e-9, "channel_radius_mm", rch,
+                f"with channel_diameter_mm = {dch:g} the channel would cross a cavity or the "
+                f"coil; allowed channel_radius_mm in [{lo:g}, {hi:g}] (cavity wall at r = "
+                f"{ri:g}, coil at r = {rc:g} mm, >= {m} mm silicone around the channel)",
             )
             _need(
-                rch + dch / 2 <= R - f.fold_wall_width_mm,
-                f"channel_radius_mm = {rch:g}: the channel must open fully into the cavity "
-                f"floor; need channel_radius_mm + channel_diameter_mm/2 <= "
-                f"{R - f.fold_wall_width_mm:g}",
+                rch + dch / 2 <= R - f.fold_wall_width_mm, "channel_radius_mm", rch,
+                f"the channel must open fully into the cavity floor; need channel_radius_mm + "
+                f"channel_diameter_mm/2 <= {R - f.fold_wall_width_mm:g}",
             )
             # The outer fold valleys reach in to R - fold depth; the channel passing them
             # (inside its rib) needs castable silicone between it and that valley.
@@ -281,21 +295,20 @@ class FAEParameters:
             r_max = valley - dch / 2 - m
             other = f" or channel_radius_mm <= {r_max:g}" if r_max >= lo else ""
             _need(
-                reach <= valley + 1e-9,
-                f"channel_radius_mm = {rch:g}, channel_diameter_mm = {dch:g}, fold_depth_mm = "
-                f"{f.fold_depth_mm:g} (outer_diameter_mm = {f.outer_diameter_mm:g}) are not "
-                f"allowed: need channel_radius_mm + channel_diameter_mm/2 + min_wall_mm <= "
-                f"outer_radius_mm - fold_depth_mm ({reach:g} > {valley:g}) so castable "
-                f"silicone stays between the channel and the outer fold valley; allowed "
-                f"fold_depth_mm <= {R - reach:g}{other}",
+                reach <= valley + 1e-9, "fold_depth_mm", f.fold_depth_mm,
+                f"with channel_radius_mm = {rch:g}, channel_diameter_mm = {dch:g} and "
+                f"outer_diameter_mm = {f.outer_diameter_mm:g}, need channel_radius_mm + "
+                f"channel_diameter_mm/2 + min_wall_mm <= outer_radius_mm - fold_depth_mm "
+                f"({reach:g} > {valley:g}) so castable silicone stays between the channel and "
+                f"the outer fold valley; allowed fold_depth_mm <= {R - reach:g}{other}",
             )
         if self.rib_width_mm is None:
             object.__setattr__(self, "rib_width_mm", dch + 2 * m)
         wr = _positive("rib_width_mm", self.rib_width_mm)
         _need(
-            wr >= dch + 2 * m - 1e-9,
-            f"rib_width_mm = {wr:g} is not allowed: the rib must keep >= {m} mm silicone "
-            f"around the channel; need rib_width_mm >= {dch + 2 * m:g}",
+            wr >= dch + 2 * m - 1e-9, "rib_width_mm", self.rib_width_mm,
+            f"the rib must keep >= {m} mm silicone around the channel; need rib_width_mm >= "
+            f"{dch + 2 * m:g}",
         )
         if self.channel_angles_deg is None:
             angles = tuple(360.0 * k / max(n - 1, 1) for k in range(n - 1))
@@ -304,15 +317,14 @@ class FAEParameters:
                 angles = tuple(
                     _number("channel_angles_deg", a) for a in self.channel_angles_deg
                 )
-            except TypeError as exc:
-                raise ValueError(
-                    f"channel_angles_deg = {self.channel_angles_deg!r} is not allowed: "
-                    "a list of numbers (degrees)"
-                ) from exc
+            except (TypeError, ParameterError):
+                raise ParameterError(
+                    "channel_angles_deg", self.channel_angles_deg,
+                    "a list of finite numbers (degrees)",
+                ) from None
         _need(
-            len(angles) == n - 1,
-            f"channel_angles_deg = {list(angles)} is not allowed: need layers - 1 = {n - 1} "
-            "angles (one per layer above the first)",
+            len(angles) == n - 1, "channel_angles_deg", list(angles),
+            f"need layers - 1 = {n - 1} angles (one per layer above the first)",
         )
         object.__setattr__(self, "channel_angles_deg", angles)
         # Neighbouring ribs in the same expansion zone must not merge (factor 2 margin).
@@ -321,10 +333,9 @@ class FAEParameters:
                 gap = abs((a - b + 180.0) % 360.0 - 180.0)
                 chord = 2 * ri * math.sin(math.radians(gap) / 2)
                 _need(
-                    chord >= 2 * wr,
-                    f"channel_angles_deg = {list(angles)} is not allowed: channels at {a:g} "
-                    f"and {b:g} deg are too close (chord {chord:.2f} mm at the cavity wall); "
-                    f"need >= 2 * rib_width_mm = {2 * wr:g} mm",
+                    chord >= 2 * wr, "channel_angles_deg", list(angles),
+                    f"channels at {a:g} and {b:g} deg are too close (chord {chord:.2f} mm at "
+                    f"the cavity wall); need >= 2 * rib_width_mm = {2 * wr:g} mm",
                 )
 
     @property
@@ -354,123 +365,37 @@ class RobotGeometryParameters:
 
     def __post_init__(self) -> None:
         fau, rob = self.fae.fau, self.robot
+        _need(isinstance(rob, RobotParameters), "robot", rob,
+              "must be model.parameters.RobotParameters")
         _need(
-            isinstance(rob, RobotParameters),
-            f"robot = {rob!r} is not allowed: model.parameters.RobotParameters",
-        )
-        _need(
-            rob.faus_per_fae == self.fae.layers,
-            f"robot.faus_per_fae = {rob.faus_per_fae} and fae.layers = {self.fae.layers} "
-            "are not allowed: must be equal",
+            rob.faus_per_fae == self.fae.layers, "faus_per_fae", rob.faus_per_fae,
+            f"must equal fae.layers = {self.fae.layers}",
         )
         _need(
             math.isclose(rob.fae_rest_length_mm, self.fae.height_mm, rel_tol=1e-9),
-            f"robot.fae_rest_length_mm = {rob.fae_rest_length_mm} is not allowed with "
-            f"fae.layers * fau.height_mm = {self.fae.height_mm:g}: must be equal",
+            "fae_rest_length_mm", rob.fae_rest_length_mm,
+            f"must equal fae.layers * fau.height_mm = {self.fae.height_mm:g}",
         )
         _need(
             math.isclose(rob.fae_diameter_mm, fau.outer_diameter_mm, rel_tol=1e-9),
-            f"robot.fae_diameter_mm = {rob.fae_diameter_mm} is not allowed with "
-            f"fau.outer_diameter_mm = {fau.outer_diameter_mm}: must be equal",
+            "fae_diameter_mm", rob.fae_diameter_mm,
+            f"must equal fau.outer_diameter_mm = {fau.outer_diameter_mm:g}",
         )
         _castable("platform_thickness_mm", self.platform_thickness_mm, fau.min_wall_mm)
         need = 2 * (rob.radius_mm + fau.outer_radius_mm)
         if self.platform_diameter_mm is None:
             object.__setattr__(self, "platform_diameter_mm", need + 10.0)
-        pd = _positive("platform_diameter_mm", self.platform_diameter_mm)
+        pd = _positive("platform_diameter_mm", self.platform_diameter_mm, 4 * MAX_LENGTH_MM)
         _need(
-            pd >= need,
-            f"platform_diameter_mm = {pd:g} is not allowed: the FAEs must stand on it; need "
-            f">= 2*(radius_mm + outer_diameter_mm/2) = {need:g}",
+            pd >= need, "platform_diameter_mm", self.platform_diameter_mm,
+            f"the FAEs must stand on it; need >= 2*(radius_mm + outer_diameter_mm/2) = "
+            f"{need:g}",
         )
 
     @property
     def fae_phase_angles_rad(self) -> dict[int, float]:
         """Phase angle of FAE i (paper numbering) about z (radians)."""
         return {3: 0.0, 2: 2 * math.pi / 3, 1: 4 * math.pi / 3}
-
-
-# -- TOML configuration ------------------------------------------------------------------
-
-#: Sections of a geometry configuration file and the parameter class each one fills.
-_ROBOT_KEYS = ("radius_mm", "fae_rest_length_mm", "faus_per_fae", "fae_diameter_mm")
-
-
-def _allowed(cls: type) -> list[str]:
-    return [f.name for f in fields(cls) if f.name not in ("fau", "fae", "robot")]
-
-
-def _check_keys(section: str, table: Any, allowed: list[str]) -> dict[str, Any]:
-    if not isinstance(table, dict):
-        raise ValueError(f"[{section}] is not allowed as a value: must be a table")
-    for key in table:
-        if key not in allowed:
-            raise ValueError(
-                f"unknown key '{section}.{key}' is not allowed: allowed keys in [{section}] "
-                f"are {', '.join(allowed)}"
-            )
-    return dict(table)
-
-
-def parameters_from_dict(data: dict[str, Any]) -> RobotGeometryParameters:
-    """Build validated parameters from a nested dict (the TOML layout).
-
-    Sections: ``[fau]`` (FAUParameters fields), ``[fae]`` (FAEParameters fields except
-    ``fau``), ``[robot]`` (``radius_mm`` and optionally the model's ``fae_rest_length_mm``,
-    ``faus_per_fae``, ``fae_diameter_mm``, which default to the values implied by the
-    FAE), ``[platform]`` (``thickness_mm``, ``diameter_mm``), ``[mold]`` (the
-    ``pasoro geometry mold`` settings, validated here by
-    :meth:`geometry.mold.settings.MoldSettings.from_mapping` so one file serves both
-    commands, and otherwise ignored). Unknown sections and keys are errors naming the key and
-    the allowed keys.
-    """
-    sections = ("fau", "fae", "robot", "platform", "mold")
-    for key in data:
-        if key not in sections:
-            raise ValueError(
-                f"unknown section [{key}] is not allowed: allowed sections are "
-                f"{', '.join(sections)}"
-            )
-    fau_kw = _check_keys("fau", data.get("fau", {}), _allowed(FAUParameters))
-    fae_kw = _check_keys("fae", data.get("fae", {}), _allowed(FAEParameters))
-    rob_kw = _check_keys("robot", data.get("robot", {}), list(_ROBOT_KEYS))
-    plat_kw = _check_keys("platform", data.get("platform", {}), ["thickness_mm", "diameter_mm"])
-    if "mold" in data:
-        from geometry.mold.settings import MoldSettings  # here: settings need printability
-
-        mold = data["mold"]
-        _need(isinstance(mold, dict), "[mold] is not allowed as a value: must be a table")
-        MoldSettings.from_mapping(dict(mold))  # unknown keys and bad values name the key
-    if "channel_angles_deg" in fae_kw and isinstance(fae_kw["channel_angles_deg"], list):
-        fae_kw["channel_angles_deg"] = tuple(fae_kw["channel_angles_deg"])
-    fau = FAUParameters(**fau_kw)
-    fae = FAEParameters(fau=fau, **fae_kw)
-    rob_kw.setdefault("faus_per_fae", fae.layers)
-    rob_kw.setdefault("fae_rest_length_mm", fae.height_mm)
-    rob_kw.setdefault("fae_diameter_mm", fau.outer_diameter_mm)
-    robot = replace(RobotParameters(), **rob_kw)
-    plat = {}
-    if "thickness_mm" in plat_kw:
-        plat["platform_thickness_mm"] = plat_kw["thickness_mm"]
-    if "diameter_mm" in plat_kw:
-        plat["platform_diameter_mm"] = plat_kw["diameter_mm"]
-    return RobotGeometryParameters(fae=fae, robot=robot, **plat)
-
-
-def read_toml(path: str | Path) -> dict[str, Any]:
-    """The tables of a CONFIG TOML file; a missing or malformed file is a ``ValueError``."""
-    p = Path(path)
-    if not p.is_file():
-        raise ValueError(f"CONFIG = {str(p)!r} is not allowed: no such file")
-    try:
-        return tomllib.loads(p.read_text(encoding="utf-8"))
-    except tomllib.TOMLDecodeError as exc:
-        raise ValueError(f"CONFIG = {str(p)!r} is not valid TOML: {exc}") from exc
-
-
-def load_config(path: str | Path) -> RobotGeometryParameters:
-    """Read and validate a geometry TOML file (see :func:`parameters_from_dict`)."""
-    return parameters_from_dict(read_toml(path))
 
 
 DEFAULT_GEOMETRY = RobotGeometryParameters()

@@ -1,8 +1,15 @@
-"""PNG preview of the built solids, rendered off-screen with pyvista (no display needed)."""
+"""PNG previews rendered off-screen with pyvista: the one place geometry draws pictures.
+
+Every PNG of ``geometry`` (the build preview, the molds' exploded view) goes through
+:func:`offscreen_plotter`, which switches VTK to off-screen rendering and silences its logger:
+without a display VTK prints an ANSI-coloured "bad X server connection" warning to stderr for
+every picture, although the off-screen render works.
+"""
 
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 #: Colour per physical volume group.
 COLOURS = {
@@ -20,8 +27,7 @@ def render_preview(stl_parts: list[dict], path: str | Path, size_px: int = 900) 
     """
     import pyvista as pv
 
-    plotter = pv.Plotter(off_screen=True, window_size=(size_px, size_px))
-    plotter.set_background("white")
+    plotter = offscreen_plotter((size_px, size_px))
     for part in stl_parts:
         surf = pv.read(part["path"])
         opacity = 0.35 if part["name"] == "silicone" else 1.0
@@ -42,3 +48,16 @@ def render_preview(stl_parts: list[dict], path: str | Path, size_px: int = 900) 
     plotter.screenshot(str(out))
     plotter.close()
     return str(out)
+
+
+def offscreen_plotter(window_px: tuple[int, int]) -> Any:
+    """A white off-screen ``pyvista.Plotter`` of ``window_px``, with VTK's warnings off."""
+    import pyvista as pv
+    from vtkmodules.vtkCommonCore import vtkLogger, vtkObject
+
+    pv.OFF_SCREEN = True
+    vtkLogger.SetStderrVerbosity(vtkLogger.VERBOSITY_OFF)
+    vtkObject.GlobalWarningDisplayOff()
+    plotter = pv.Plotter(off_screen=True, window_size=list(window_px))
+    plotter.set_background("white")
+    return plotter

@@ -39,18 +39,35 @@ HELIX_POINTS_PER_TURN = 16
 
 
 @contextlib.contextmanager
-def gmsh_session(threads: int = 2) -> Iterator[object]:
-    """Initialise gmsh quietly for one model and always finalise it."""
+def gmsh_session(threads: int = 2, name: str = "pasoro") -> Iterator[object]:
+    """A quiet gmsh with a fresh current model ``name``; yields the ``gmsh`` module.
+
+    The outermost session initialises gmsh and always finalises it, also when the body
+    raises, so no model or option leaks into the next session. A nested session (gmsh
+    already initialised by someone else) adds its own model, removes it on exit and makes
+    the previous model current again; it never finalises the owner's gmsh. gmsh options are
+    global: a nested session that changes mesh options changes them for the owner too.
+    """
     import gmsh
 
-    gmsh.initialize(readConfigFiles=False, interruptible=False)
+    owner = not gmsh.isInitialized()
+    if owner:
+        gmsh.initialize(readConfigFiles=False, interruptible=False)
     try:
+        previous = None if owner else gmsh.model.getCurrent()
         gmsh.option.setNumber("General.Terminal", 0)
         gmsh.option.setNumber("General.NumThreads", threads)
-        gmsh.model.add("pasoro")
-        yield gmsh
+        gmsh.model.add(name)
+        try:
+            yield gmsh
+        finally:
+            if not owner and gmsh.isInitialized():
+                gmsh.model.remove()
+                if previous:
+                    gmsh.model.setCurrent(previous)
     finally:
-        gmsh.finalize()
+        if owner and gmsh.isInitialized():
+            gmsh.finalize()
 
 
 @dataclass

@@ -17,7 +17,6 @@ Units: mm, mm^3, deg C.
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -38,6 +37,7 @@ from geometry.printability import (
     process_warnings,
     wall_report,
 )
+from geometry.progress import Progress, quiet
 
 #: Relative tolerance of the cast-volume identities (issue 3, item 8).
 VOLUME_TOLERANCE = 0.01
@@ -217,22 +217,22 @@ def export_mold_set(
     out_dir: Path,
     settings: MoldSettings,
     prefix: str = "",
-    on_step: Callable[[str], None] | None = None,
+    progress: Progress | None = None,
 ) -> list[dict]:
     """Write one binary STL per part into ``out_dir``; return the part reports.
 
-    ``on_step`` (a progress bar) is called after each part's export and after its checks,
-    with the name of the step that follows.
+    ``progress("mold export", k, parts, name)`` before part ``k`` and once at the end.
     """
     out_dir.mkdir(parents=True, exist_ok=True)
-    step = on_step or (lambda _next: None)
+    report = progress or quiet
     reports = []
-    for part in mold_set.parts:
+    n = len(mold_set.parts)
+    for k, part in enumerate(mold_set.parts):
+        report("mold export", k, n, part.name)
         path = out_dir / f"{prefix}{part.name}.stl"
         to_trimesh(part.solid).export(path, file_type="stl")
-        step(f"checks {part.name}")
         reports.append(part_report(part, path, settings, prefix))
-        step("export")
+    report("mold export", n, n, "done")
     return reports
 
 
@@ -240,9 +240,10 @@ def render_exploded(mold_set: MoldSet, path: Path, window: tuple[int, int] = (12
     """PNG of the exploded assembly (pyvista off-screen): halves apart, base down, cores up."""
     import pyvista as pv
 
+    from geometry.preview import offscreen_plotter
+
     colors = {"printed": "#d9a441", "wax": "#c0392b", "steel": "#7f8c8d"}
-    plotter = pv.Plotter(off_screen=True, window_size=list(window))
-    plotter.set_background("white")
+    plotter = offscreen_plotter(window)
     shown = [p for p in mold_set.parts if "_mold_" not in p.name] + [
         p for p in mold_set.parts if p.name.endswith("_mold_a")
     ]

@@ -1,15 +1,16 @@
 """Process settings of a mold set, validated before any boolean work (units: mm, deg C).
 
 Every field carries its unit in its name. :func:`MoldSettings.validate` raises
-``ValueError`` naming the field, its value and the allowed range; the check against a
+:class:`~geometry.parameters.ParameterError` naming the field, its value and the allowed
+range (the ``[mold]`` table and its flags are :mod:`geometry.spec`); the check against a
 particular cast (keys fitting in the mold margin etc.) is :func:`check_fits`.
 """
 
 from __future__ import annotations
 
-import re
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 
+from geometry.parameters import ParameterError
 from geometry.printability import CORE_MATERIALS, FDM_MIN_WALL_MM, MOLD_MATERIALS
 
 
@@ -47,7 +48,7 @@ class MoldSettings:
         _range("core_print_length_mm", self.core_print_length_mm, 1.0, 30.0)
         _range("coil_seat_width_mm", self.coil_seat_width_mm, 2.0 * self.min_wall_mm + 0.2, 10.0)
         if not isinstance(self.segments, int) or not 24 <= self.segments <= 512:
-            raise ValueError(f"segments = {self.segments!r} is not allowed: an integer 24..512")
+            raise ParameterError("segments", self.segments, "an integer 24..512")
         for name, table in (
             ("mold_material", MOLD_MATERIALS),
             ("core_mold_material", MOLD_MATERIALS),
@@ -55,55 +56,29 @@ class MoldSettings:
         ):
             value = getattr(self, name)
             if value not in table:
-                raise ValueError(
-                    f"{name} = {value!r} is not allowed: one of {', '.join(sorted(table))}"
-                )
+                raise ParameterError(name, value, f"one of {', '.join(sorted(table))}")
         # A key socket needs printable walls on both sides inside the mold margin.
         need = self.key_diameter_mm + 2.0 * self.clearance_mm + 2.0 * self.min_wall_mm
         if need > self.mold_margin_mm:
-            raise ValueError(
-                f"key_diameter_mm = {self.key_diameter_mm} is not allowed with "
-                f"mold_margin_mm = {self.mold_margin_mm}: need key_diameter_mm + "
+            raise ParameterError(
+                "key_diameter_mm", self.key_diameter_mm,
+                f"with mold_margin_mm = {self.mold_margin_mm} need key_diameter_mm + "
                 f"2*clearance_mm + 2*min_wall_mm <= mold_margin_mm ({need:.2f} > "
-                f"{self.mold_margin_mm})"
+                f"{self.mold_margin_mm})",
             )
         if self.key_length_mm + self.clearance_mm + self.min_wall_mm > self.mold_margin_mm:
-            raise ValueError(
-                f"key_length_mm = {self.key_length_mm} is not allowed: key_length_mm + "
-                f"clearance_mm + min_wall_mm must be <= mold_margin_mm = {self.mold_margin_mm}"
+            raise ParameterError(
+                "key_length_mm", self.key_length_mm,
+                f"key_length_mm + clearance_mm + min_wall_mm must be <= mold_margin_mm = "
+                f"{self.mold_margin_mm}",
             )
         if self.core_print_length_mm + self.min_wall_mm > self.mold_margin_mm:
-            raise ValueError(
-                f"core_print_length_mm = {self.core_print_length_mm} is not allowed: "
+            raise ParameterError(
+                "core_print_length_mm", self.core_print_length_mm,
                 f"core_print_length_mm + min_wall_mm must be <= mold_margin_mm = "
-                f"{self.mold_margin_mm}"
+                f"{self.mold_margin_mm}",
             )
         return self
-
-    @classmethod
-    def from_mapping(cls, data: dict, labels: dict[str, str] | None = None) -> MoldSettings:
-        """Settings from a TOML table (``[mold]``); unknown keys are errors naming the key.
-
-        ``labels`` maps a field to the name the user gave it by (a CLI flag such as
-        ``--clearance-mm``): validation errors then name that instead of the field.
-        """
-        known = {f.name for f in fields(cls)}
-        unknown = sorted(set(data) - known)
-        if unknown:
-            raise ValueError(
-                f"[mold] {unknown[0]} is not allowed: known keys are {', '.join(sorted(known))}"
-            )
-        try:
-            return cls(**data).validate()
-        except ValueError as exc:
-            raise ValueError(relabel(str(exc), labels or {})) from None
-
-
-def relabel(message: str, labels: dict[str, str]) -> str:
-    """``message`` with every whole-word field name in ``labels`` replaced by its label."""
-    for name, label in labels.items():
-        message = re.sub(rf"(?<![\w-]){re.escape(name)}\b", label, message)
-    return message
 
 
 def _range(name: str, value: float, low: float, high: float, *, low_open: bool = False) -> None:
@@ -112,4 +87,4 @@ def _range(name: str, value: float, low: float, high: float, *, low_open: bool =
     ok = ok and (value > low if low_open else value >= low) and value <= high
     if not ok:
         bracket = "(" if low_open else "["
-        raise ValueError(f"{name} = {value!r} is not allowed: {bracket}{low:g}, {high:g}] mm")
+        raise ParameterError(name, value, f"{bracket}{low:g}, {high:g}] mm")

@@ -7,10 +7,10 @@ manifold through booleans; conversion to :class:`trimesh.Trimesh` happens only a
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Any
 
 import manifold3d as mf
 import numpy as np
-import trimesh
 
 
 def revolve_polygons(polygons: Sequence[np.ndarray], segments: int) -> mf.Manifold:
@@ -88,8 +88,11 @@ def drop_slivers(solid: mf.Manifold, min_volume_mm3: float = 1e-6) -> mf.Manifol
     return mf.Manifold.compose(keep) if keep else mf.Manifold()
 
 
-def to_trimesh(solid: mf.Manifold) -> trimesh.Trimesh:
-    """Triangle mesh of a manifold solid (vertices shared, so watertightness is checkable)."""
+def to_trimesh(solid: mf.Manifold) -> Any:
+    """Triangle mesh (``trimesh.Trimesh``) of a manifold solid (vertices shared, so
+    watertightness is checkable)."""
+    import trimesh  # here: seconds to import, and ``pasoro --help`` needs none of it
+
     mesh = solid.to_mesh()
     return trimesh.Trimesh(
         vertices=np.asarray(mesh.vert_properties[:, :3], dtype=float),

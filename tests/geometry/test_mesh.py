@@ -243,10 +243,12 @@ def test_axisymmetric_volume_and_thin_wall_resolution(axisym):
 
 
 def test_bad_mesh_size_is_rejected_before_meshing():
-    with pytest.raises(ValueError, match=r"--size-mm = 0 is not allowed"):
-        mesh._check_size(0)
-    with pytest.raises(ValueError, match="size-mm"):
-        mesh._check_size(float("inf"))
+    with pytest.raises(ValueError, match=r"size_mm = 0 is not allowed: a number in \(0, 50\]"):
+        mesh.check_size(0)
+    with pytest.raises(ValueError, match="size_mm = inf"):
+        mesh.MeshSettings(size_mm=float("inf"))
+    with pytest.raises(ValueError, match=r"wire_elements = 2 is not allowed: integer in \[3, 24\]"):
+        mesh.MeshSettings(wire_elements=2)
 
 
 def test_fae_coarse_mesh_stl_and_tags(tmp_path):

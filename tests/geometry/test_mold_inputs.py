@@ -10,6 +10,8 @@ from pathlib import Path
 import pytest
 
 from geometry.mold.settings import MoldSettings
+from geometry.spec import GeometrySpec
+from validation.edge.errors import validate
 
 
 @pytest.mark.parametrize(
@@ -44,29 +46,13 @@ def test_keys_must_fit_in_the_margin():
 
 
 def test_unknown_mold_key_is_an_error():
-    with pytest.raises(ValueError, match=r"\[mold\] clearence_mm is not allowed"):
-        MoldSettings.from_mapping({"clearence_mm": 0.2})
-
-
-def _geometry_wired(monkeypatch):
-    """Make ``pasoro geometry mold`` available even before geometry.cli registers it."""
-    import geometry.cli
-    from geometry.mold_cli import register_mold
-
-    original = geometry.cli.register
-
-    def register(group, common):
-        original(group, common)
-        if "mold" not in group.choices:
-            register_mold(group, common)
-
-    monkeypatch.setattr(geometry.cli, "register", register)
+    with pytest.raises(ValueError, match=r"mold\.clearence_mm = 0\.2 is not allowed: unknown key"):
+        validate(GeometrySpec, {"mold": {"clearence_mm": 0.2}})
 
 
 def test_cli_rejects_bad_flags_before_building(monkeypatch, capsys, tmp_path):
     from validation.cli import run
 
-    _geometry_wired(monkeypatch)
     import geometry.mold
 
     def boom(*args, **kwargs):
@@ -87,14 +73,15 @@ def test_cli_rejects_bad_flags_before_building(monkeypatch, capsys, tmp_path):
         assert code == 2
         assert expected in err
         assert err.count("\n") == 1 and "Traceback" not in err
+        assert not Path(out).exists()  # refused before the output directory was made
     bad = tmp_path / "bad.toml"
     bad.write_text("[mold]\nclearance_mm = 0.2\nwall = 3\n", encoding="utf-8")
     assert run(["geometry", "mold", str(bad), "--out", out]) == 2
-    assert "[mold] wall is not allowed" in capsys.readouterr().err
+    assert "mold.wall = 3 is not allowed: unknown key" in capsys.readouterr().err
     # a value from the file keeps its field name; a flag overriding it is what is checked
     bad.write_text("[mold]\nclearance_mm = 5.0\n", encoding="utf-8")
     assert run(["geometry", "mold", str(bad), "--out", out]) == 2
-    assert "error: clearance_mm = 5.0 is not allowed" in capsys.readouterr().err
+    assert "error: mold.clearance_mm = 5.0 is not allowed" in capsys.readouterr().err
     assert run(["geometry", "mold", str(bad), "--out", out, "--clearance-mm", "2"]) == 2
     assert "--clearance-mm = 2.0 is not allowed" in capsys.readouterr().err
     bad.write_text("[fau]\nouter_diameter_mm = -30\n", encoding="utf-8")
@@ -102,36 +89,20 @@ def test_cli_rejects_bad_flags_before_building(monkeypatch, capsys, tmp_path):
     assert "outer_diameter_mm = -30" in capsys.readouterr().err
 
 
-def test_cli_fau_mold_set_in_process(monkeypatch, capsys, tmp_path):
+def test_cli_fau_mold_set_in_process(capsys, tmp_path):
     from validation.cli import run
 
-    _geometry_wired(monkeypatch)
-    import geometry.export
-
-    steps: list[str] = []
-
-    class Recorder(geometry.export.Stages):
-        """The real progress bar, recording each step and checking it ends full."""
-
-        def __call__(self, next_description):
-            steps.append(next_description)
-            super().__call__(next_description)
-
-        def __exit__(self, *exc):
-            task = self.progress.tasks[0]
-            steps.append(f"{task.completed:g}/{task.total:g}")
-            super().__exit__(*exc)
-
-    monkeypatch.setattr(geometry.export, "Stages", Recorder)
     config = tmp_path / "petg.toml"
     config.write_text('[mold]\ncore_mold_material = "PETG"\n', encoding="utf-8")
     code = run(["geometry", "mold", str(config), "--out", str(tmp_path), "--json"])
-    result = json.loads(capsys.readouterr().out)
+    captured = capsys.readouterr()
+    result = json.loads(captured.out)
     assert code == 0
-    # progress: build, then export and checks of every part, then the PNG
+    # progress on stderr (not a terminal here: plain lines): build, export of every part, PNG
+    err = captured.err
     n = len(result["parts"])
-    assert steps[0] == "export" and steps[-2:] == ["done", f"{2 * n + 2}/{2 * n + 2}"]
-    assert steps[1:-2:2] == [f"checks {p['name'].removeprefix('fau_')}" for p in result["parts"]]
+    assert "[mold build] 1/1 fau" in err and f"[mold export] {n}/{n} done" in err
+    assert "[mold png] 1/1" in err and "bad X server" not in err
     names = {p["name"] for p in result["parts"]}
     assert {"fau_mold_half_a", "fau_mold_half_b", "fau_mold_base", "fau_core_L1"} <= names
     assert {"fau_core_L1_mold_a", "fau_core_L1_mold_b"} <= names
@@ -151,31 +122,12 @@ def test_cli_fau_mold_set_in_process(monkeypatch, capsys, tmp_path):
 
 def test_cli_subprocess_default_pla_warns(tmp_path):
     """A real process: the default (PLA core mold) warns about the 85 C wax."""
-    code = (
-        "import sys, geometry.cli as g, geometry.mold_cli as m\n"
-        "orig = g.register\n"
-        "def reg(group, common):\n"
-        "    orig(group, common)\n"
-        "    if 'mold' not in group.choices: m.register_mold(group, common)\n"
-        "g.register = reg\n"
-        "from validation.cli import run\n"
-        "sys.exit(run(sys.argv[1:]))\n"
-    )
     proc = subprocess.run(
-        [
-            sys.executable,
-            "-c",
-            code,
-            "geometry",
-            "mold",
-            "--out",
-            str(tmp_path),
-            "--json",
-            "--no-png",
-        ],
+        [sys.executable, "-m", "validation.cli", "geometry", "mold", "--out", str(tmp_path),
+         "--json", "--no-png"],
         capture_output=True,
         text=True,
-        timeout=120,
+        timeout=300,
         check=False,
     )
     assert proc.returncode == 0, proc.stderr

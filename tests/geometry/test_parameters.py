@@ -1,4 +1,4 @@
-"""Parameter validation, defaults consistent with model/, TOML loading."""
+"""Parameter validation, defaults consistent with model/, the TOML spec (geometry.spec)."""
 
 from __future__ import annotations
 
@@ -8,14 +8,20 @@ from pathlib import Path
 
 import pytest
 
-from geometry.parameters import (
-    FAEParameters,
-    FAUParameters,
-    RobotGeometryParameters,
-    load_config,
-    parameters_from_dict,
-)
+from geometry import spec
+from geometry.parameters import FAEParameters, FAUParameters, RobotGeometryParameters
 from model.parameters import RobotParameters
+from validation.edge.errors import validate
+from validation.edge.files import read_toml
+
+
+def parameters_from_dict(data):
+    """The file's tables through the spec, with the edge's one-line error."""
+    return validate(spec.GeometrySpec, data).parameters()
+
+
+def load_config(path):
+    return parameters_from_dict(read_toml("CONFIG", path))
 
 EXAMPLE = Path(__file__).resolve().parents[2] / "geometry" / "examples" / "fau.toml"
 
@@ -137,15 +143,20 @@ def test_partial_config_derives_model_values():
 @pytest.mark.parametrize(
     ("data", "fragment"),
     [
-        ({"fau": {"outer_diameter": 30}}, "unknown key 'fau.outer_diameter'"),
-        ({"fae": {"layer": 3}}, "unknown key 'fae.layer'"),
-        ({"robot": {"law": 1}}, "unknown key 'robot.law'"),
+        ({"fau": {"outer_diameter": 30}}, "fau.outer_diameter = 30 is not allowed: unknown key"),
+        ({"fae": {"layer": 3}}, "fae.layer = 3 is not allowed: unknown key"),
+        ({"robot": {"law": 1}}, "robot.law = 1 is not allowed: unknown key"),
         ({"platform": {"thick_mm": 5}}, "thickness_mm, diameter_mm"),
-        ({"molds": {}}, "unknown section [molds]"),
-        ({"mold": {"clearence_mm": 0.2}}, "[mold] clearence_mm is not allowed"),
-        ({"mold": {"clearance_mm": 2.0}}, "clearance_mm = 2.0 is not allowed: (0, 1] mm"),
-        ({"mold": 3}, "[mold]"),
-        ({"fau": 3}, "[fau]"),
+        ({"molds": {}}, "molds = {} is not allowed: unknown key; allowed tables: fau, fae"),
+        ({"mold": {"clearence_mm": 0.2}}, "mold.clearence_mm = 0.2 is not allowed"),
+        ({"mold": {"clearance_mm": 2.0}}, "mold.clearance_mm = 2.0 is not allowed: (0, 1] mm"),
+        ({"mold": 3}, "mold = 3 is not allowed"),
+        ({"fau": 3}, "fau = 3 is not allowed"),
+        # a core invariant is reported at the key the core field came from
+        ({"fae": {"layers": 3}, "fau": {"fold_depth_mm": 3.4}}, "fau.fold_depth_mm = 3.4"),
+        ({"platform": {"thickness_mm": 0.5}}, "platform.thickness_mm = 0.5 is not allowed"),
+        ({"robot": {"faus_per_fae": 2}}, "robot.faus_per_fae = 2 is not allowed"),
+        ({"mesh": {"size_mm": -1.0}}, "mesh.size_mm = -1.0 is not allowed"),
     ],
 )
 def test_unknown_keys_are_errors(data, fragment):
