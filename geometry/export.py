@@ -3,7 +3,8 @@
 Each physical volume group (``silicone``, ``coil``, ``platform_*``) becomes one STL: the
 faces of its tetrahedra (corner nodes) that belong to one tetrahedron only, oriented outward.
 Watertightness is checked by trimesh, not assumed: a non-conformal mesh would leave
-unmatched interior faces and an open or non-manifold surface.
+unmatched interior faces and an open or non-manifold surface. :func:`build_outputs` is the
+whole ``pasoro geometry build`` of one solid (solids, meshes, STL, preview).
 """
 
 from __future__ import annotations
@@ -116,15 +117,14 @@ def build_outputs(
 
 
 class _Steps:
-    """Numbered stages of one build for the progress callback; ``long(name)`` keeps a
-    heartbeat while a single gmsh call runs."""
+    """Numbered stages of one build for the progress callback; ``step(name)`` is a context
+    that keeps a heartbeat while the stage's single gmsh call runs."""
 
     def __init__(self, progress: Progress, stage: str, names: list[str]) -> None:
-        self.progress, self.stage, self.names, self.done = progress, stage, names, 0
+        self.progress, self.stage, self.names = progress, stage, names
 
     def __call__(self, name: str) -> contextlib.AbstractContextManager[None]:
         index = self.names.index(name)
-        self.done = index
         return heartbeat(self.progress, self.stage, index, len(self.names), name)
 
     def finish(self) -> None:

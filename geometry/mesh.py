@@ -87,8 +87,8 @@ WIRE_ELEMENTS = 12
 AXISYM_WIRE_ELEMENTS = 8
 #: Largest global element size (mm): beyond it the curvature and thin-wall sizes decide alone.
 MAX_SIZE_MM = 50.0
-#: Default limit on the estimated tetra10 count (about 1.1 GB of memory per million
-#: elements measured in gmsh + export, docs/geometry.md): 10 M fits a 16 GB machine.
+#: Default limit on the estimated tetra10 count: 1.1-1.5 GB of memory per million elements
+#: were measured for build (docs/geometry.md), so 10 M needs about 11-15 GB.
 MAX_ELEMENTS = 10_000_000
 
 

@@ -54,18 +54,20 @@ class ElementEstimate:
         return self.bulk + self.coil + self.channels
 
 
-def _inside(points: np.ndarray, polygon: np.ndarray) -> np.ndarray:
-    """Even-odd point-in-polygon test of ``(P, 2)`` points against a closed ``(N, 2)`` polygon."""
-    x, y = points[:, 0], points[:, 1]
-    inside = np.zeros(len(points), dtype=bool)
+def _inside_rows(r: np.ndarray, z: np.ndarray, polygon: np.ndarray) -> np.ndarray:
+    """``(len(z), len(r))`` mask of the grid points inside a closed ``(N, 2)`` polygon: per
+    row, the edges crossing it give the boundary's r values, and a point is inside when an
+    odd number of them lie to its left (even-odd rule; one pass per row, not per point)."""
     a, b = polygon, np.roll(polygon, -1, axis=0)
-    for (xa, ya), (xb, yb) in zip(a, b, strict=True):
-        if ya == yb:
+    mask = np.zeros((len(z), len(r)), dtype=bool)
+    for j, zj in enumerate(z):
+        crosses = (a[:, 1] > zj) != (b[:, 1] > zj)
+        if not crosses.any():
             continue
-        crosses = (ya > y) != (yb > y)
-        xc = xa + (y - ya) * (xb - xa) / (yb - ya)
-        inside ^= crosses & (x < xc)
-    return inside
+        pa, pb = a[crosses], b[crosses]
+        rc = np.sort(pa[:, 0] + (zj - pa[:, 1]) * (pb[:, 0] - pa[:, 0]) / (pb[:, 1] - pa[:, 1]))
+        mask[j] = np.searchsorted(rc, r) % 2 == 1
+    return mask
 
 
 @functools.lru_cache(maxsize=8)
@@ -77,9 +79,8 @@ def _section(fae: FAEParameters) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     poly = profile.silicone_outline(fau, n)
     r = np.arange(GRID_MM / 2, poly[:, 0].max(), GRID_MM)
     z = np.arange(poly[:, 1].min() + GRID_MM / 2, poly[:, 1].max(), GRID_MM)
-    rr, zz = (v.ravel() for v in np.meshgrid(r, z))
-    keep = _inside(np.column_stack([rr, zz]), poly)
-    rr, zz = rr[keep], zz[keep]
+    keep = _inside_rows(r, z, poly).ravel()
+    rr, zz = (v.ravel()[keep] for v in np.meshgrid(r, z))
     dz = np.full(rr.shape, np.inf)
     for k in range(1, n + 1):
         for z0, z1 in profile.fold_zone_z_mm(fau, k):
@@ -151,7 +152,7 @@ def check_element_budget(params: RobotGeometryParameters, what: str, size_mm: fl
     coarse = estimate_elements(params, what, 50.0, thin_elements, wire_elements)
     if coarse.total <= max_elements:
         lo, hi = size_mm, 50.0  # bisection: the count falls monotonically with the size
-        for _ in range(40):
+        for _ in range(20):  # ratio hi/lo ends below 1.0001
             mid = math.sqrt(lo * hi)
             fits = estimate_elements(params, what, mid, thin_elements, wire_elements)
             lo, hi = (lo, mid) if fits.total <= max_elements else (mid, hi)

@@ -20,7 +20,8 @@ layers below. Where the channel crosses a lower FAU's expansion zone, a solid *c
 never through another cavity (validated here and checked again on the built solid).
 
 Validation happens in ``__post_init__``, before any CAD work: every impossible combination is
-a ``ValueError`` naming the parameters, their values and the allowed range.
+a :class:`ParameterError` (a ``ValueError``) naming the one field to change, its value and the
+allowed range. The TOML tables that fill these dataclasses are :mod:`geometry.spec`.
 """
 
 from __future__ import annotations

@@ -19,12 +19,20 @@ EXAMPLE = Path(__file__).resolve().parents[2] / "geometry" / "examples" / "fau.t
 FAU = FAUParameters()
 
 
-def test_build_fau_in_process_json(tmp_path, capsys):
+def test_build_fau_in_process_json(tmp_path, capfd):
     code = run(["geometry", "build", str(EXAMPLE), "--out", str(tmp_path), "--size-mm", "4",
                 "--wire-elements", "6", "--json"])
-    out = capsys.readouterr().out
+    captured = capfd.readouterr()  # file-descriptor level: VTK writes to fd 2 directly
     assert code == 0
-    data = json.loads(out)
+    data = json.loads(captured.out)
+    # progress on stderr although it is not a terminal: plain lines, the first at once, then
+    # at most one per 5 s (heartbeats while gmsh meshes), and the last when the build is done
+    lines = captured.err.splitlines()
+    assert lines[0].startswith("[build fau] 0/5 CAD")
+    assert lines[-1].startswith("[build fau] 5/5 done")
+    assert "bad X server" not in captured.err
+    # the pre-meshing estimate (docs/geometry.md: fitted within 15 % on six gmsh meshes)
+    assert 0.7 <= data["mesh"]["estimated_elements"] / data["mesh"]["elements"] <= 1.4
     for key in ("files", "silicone_volume_mm3", "cavity_volume_mm3", "bonding_area_mm2", "mesh"):
         assert key in data
     assert {"path", "nodes", "elements", "min_scaled_jacobian"} <= set(data["mesh"])

@@ -51,9 +51,8 @@ def test_unknown_mold_key_is_an_error():
 
 
 def test_cli_rejects_bad_flags_before_building(monkeypatch, capsys, tmp_path):
-    from validation.cli import run
-
     import geometry.mold
+    from validation.cli import run
 
     def boom(*args, **kwargs):
         raise AssertionError("solid work started before validation")
