@@ -245,7 +245,7 @@ def test_user_fae_of_four_layers_is_watertight_and_conserves_volume():
     """A user's geometry (D 40 mm, 3 folds, 4 layers: three ribs per lower cavity whose boxes
     end on fold vertices) must still give clean solids and the 1 % volume identity."""
     from geometry.mold.moldset import part_report
-    from geometry.parameters import parameters_from_dict
+    from geometry.spec import parameters_from_dict
 
     params = parameters_from_dict(
         {
