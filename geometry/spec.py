@@ -143,6 +143,17 @@ def _key_of(table_hint: str, field: str) -> tuple[str, str]:
     return table_hint, field
 
 
+def _model_error(message: str, given: Mapping[str, Any]) -> ValueError:
+    """A ``model.parameters`` error as a ``ParameterError`` of the ``[robot]`` key it names."""
+    field = message.split(" ", 1)[0]
+    if field not in given:
+        return ValueError(message)
+    head = f"{field} = {given[field]!r} "
+    reason = message.split("is not allowed: ", 1)[1] if "is not allowed: " in message else (
+        message[len(head):] if message.startswith(head) else message)
+    return ParameterError(field, given[field], reason)
+
+
 def _located(exc: ValueError, table: str, title: str) -> ValidationError:
     """A core error as a ``ValidationError`` at the key it names (or at the table)."""
     if isinstance(exc, ParameterError):
@@ -207,7 +218,12 @@ class GeometrySpec(BaseModel):
         rob.setdefault("faus_per_fae", fae.layers)
         rob.setdefault("fae_rest_length_mm", fae.height_mm)
         rob.setdefault("fae_diameter_mm", fau.outer_diameter_mm)
-        robot = dataclasses.replace(RobotParameters(), **rob)
+        try:
+            robot = dataclasses.replace(RobotParameters(), **rob)
+        except ParameterError:
+            raise
+        except ValueError as exc:  # model's own check: its message starts "field = value"
+            raise _model_error(str(exc), rob) from None
         plat = {f"platform_{k}": v for k, v in self.platform.given().items()}
         return RobotGeometryParameters(fae=fae, robot=robot, **plat)
 

@@ -93,3 +93,24 @@ def test_preview_prints_no_vtk_warning(tmp_path):
     assert proc.returncode == 0, proc.stderr
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert "bad X server" not in proc.stderr and "WARN" not in proc.stderr
+
+
+def test_bench_runs_under_pasoro_and_reports_progress(monkeypatch, capsys):
+    """``pasoro geometry bench`` hands the renderer's callback to the benchmark (the run itself
+    is minutes long: a benchmark, not a test; docs/geometry.md has a measured run)."""
+    import json
+
+    import validation.cli.geometry as edge
+    from validation.cli import run
+
+    def fake_run_all(peer, progress):
+        progress("bench mesh", 0, 3, "HXT: CAD")
+        progress("bench mesh", 3, 3, "HXT: done")
+        return {"mesh": {"peer": peer}, "total_s": 0.0}
+
+    monkeypatch.setattr(edge.benchmark, "run_all", fake_run_all)
+    assert run(["geometry", "bench", "--no-peer", "--json"]) == 0
+    captured = capsys.readouterr()
+    assert json.loads(captured.out) == {"mesh": {"peer": False}, "total_s": 0.0}
+    assert captured.err.splitlines()[0].startswith("[bench mesh] 0/3 HXT: CAD")
+    assert captured.err.splitlines()[-1].startswith("[bench mesh] 3/3 HXT: done")
