@@ -133,12 +133,17 @@ _PLATFORM_KEYS = {"platform_thickness_mm": "thickness_mm", "platform_diameter_mm
 
 
 def _key_of(table_hint: str, field: str) -> tuple[str, str]:
-    """Where the core's ``field`` lives in the file (``fold_depth_mm`` blamed by the FAE is a
-    ``[fau]`` key)."""
+    """Where the core's ``field`` lives in the file: in the table being built if it has that
+    key (``min_wall_mm`` is a ``[fau]`` and a ``[mold]`` key), else in the table that has it
+    (``fold_depth_mm`` blamed by the FAE's channel check is a ``[fau]`` key)."""
     if field in _PLATFORM_KEYS:
         return "platform", _PLATFORM_KEYS[field]
-    for table, model in (("fau", FauTable), ("fae", FaeTable), ("robot", RobotTable)):
-        if field in model.model_fields:
+    tables = {"fau": FauTable, "fae": FaeTable, "robot": RobotTable, "mesh": MeshTable,
+              "mold": MoldTable}
+    if field in tables[table_hint].model_fields:
+        return table_hint, field
+    for table in ("fau", "fae", "robot"):
+        if field in tables[table].model_fields:
             return table, field
     return table_hint, field
 
@@ -160,8 +165,8 @@ def _located(exc: ValueError, table: str, title: str) -> ValidationError:
         where, key = _key_of(table, exc.field)
         loc: tuple[str, ...] = (where, key)
         value, reason = exc.value, exc.reason
-    else:  # a model-package error (RobotParameters): its message names its field
-        loc, value, reason = (table,), None, str(exc)
+    else:  # an error without a field: blame the table
+        loc, value, reason = (table,), "{...}", str(exc)
     return ValidationError.from_exception_data(
         title, [{"type": "value_error", "loc": loc, "input": value, "ctx": {"error": reason}}]
     )
@@ -220,8 +225,6 @@ class GeometrySpec(BaseModel):
         rob.setdefault("fae_diameter_mm", fau.outer_diameter_mm)
         try:
             robot = dataclasses.replace(RobotParameters(), **rob)
-        except ParameterError:
-            raise
         except ValueError as exc:  # model's own check: its message starts "field = value"
             raise _model_error(str(exc), rob) from None
         plat = {f"platform_{k}": v for k, v in self.platform.given().items()}

@@ -157,6 +157,8 @@ def test_partial_config_derives_model_values():
         ({"platform": {"thickness_mm": 0.5}}, "platform.thickness_mm = 0.5 is not allowed"),
         ({"robot": {"faus_per_fae": 2}}, "robot.faus_per_fae = 2 is not allowed"),
         ({"mesh": {"size_mm": -1.0}}, "mesh.size_mm = -1.0 is not allowed"),
+        # a key of two tables is blamed in the table that holds the bad value
+        ({"mold": {"min_wall_mm": 0.5}}, "mold.min_wall_mm = 0.5 is not allowed: [1.2, 20] mm"),
         # the model package's own check, also located at its [robot] key
         ({"robot": {"radius_mm": -1.0}}, "robot.radius_mm = -1.0 is not allowed: must be"),
     ],
