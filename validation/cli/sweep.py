@@ -14,28 +14,11 @@ import re
 from pathlib import Path
 from typing import Any
 
-from validation.edge import errors, files
+from validation.edge import files
 from validation.edge.progress import ProgressRenderer
-from validation.sweep import study
-from validation.sweep.spec import StudySpec
+from validation.sweep import pipeline, study
 
 _SCHEDULER = re.compile(r"^(tcp|tls|inproc|ucx)://[\w.\-\[\]:]+$")
-
-
-def check_case(case: dict[str, Any], base_dir: str) -> None:
-    """A point's case must be a valid case file (fails naming the key)."""
-    from validation.cli.fea import case_from_dict
-
-    case_from_dict(case, base_dir=base_dir)
-
-
-def load_plan(study_path: str | Path) -> study.StudyPlan:
-    """Read the study file and its base case; every point's case checked before any work."""
-    spec_path = files.input_file("STUDY", study_path)
-    spec = errors.validate(StudySpec, files.read_toml("STUDY", spec_path))
-    case_path = (spec_path.parent / spec.study.case).resolve()
-    base_case = files.read_toml("study.case", files.input_file("study.case", case_path))
-    return study.plan(spec, base_case, str(case_path.parent), check_case)
 
 
 def _sweep(args: argparse.Namespace) -> dict[str, Any]:
@@ -47,7 +30,7 @@ def _sweep(args: argparse.Namespace) -> dict[str, Any]:
     if args.bench and (args.workers is not None or args.scheduler is not None):
         raise ValueError("--bench is not allowed with --workers or --scheduler: it runs the "
                          "study on 1 and on 2 local workers itself")
-    plan = load_plan(args.study)
+    plan = study.load_plan(args.study, pipeline.check_case)
     out = files.output_dir("--out", args.out)
     if args.bench:
         from validation.sweep.benchmark import run_benchmark

@@ -51,9 +51,9 @@ def _direct_in_subprocess(study_path: Path, out: Path) -> list[float]:
 
 
 def _direct_main(study_path: Path, out: Path) -> list[float]:
-    from validation.cli.sweep import load_plan
+    from validation.sweep.study import load_plan
 
-    return direct_walls(load_plan(study_path), out)
+    return direct_walls(load_plan(study_path, pipeline.check_case), out)
 
 
 def run_benchmark(study_path: Path, plan: StudyPlan, out_dir: Path,

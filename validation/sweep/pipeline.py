@@ -104,6 +104,13 @@ def point_metrics(solution: Any, elongation_at_kpa: list[float]) -> dict[str, An
     return metrics
 
 
+def check_case(case: dict[str, Any], base_dir: str) -> None:
+    """A point's case must be a valid case file (``ValueError`` naming the key)."""
+    from validation.cli.fea import case_from_dict
+
+    case_from_dict(case, base_dir=base_dir)
+
+
 def solve_case(case_dict: dict[str, Any], base_dir: str, workdir: str | None) -> Any:
     """Mesh and solve a case dict (no pictures, no files but the mesh); the fea adapter."""
     from fea import solve

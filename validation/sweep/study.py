@@ -47,6 +47,18 @@ def plan(spec: StudySpec, base_case: dict[str, Any], base_dir: str,
     return StudyPlan(spec, base_case, base_dir, points, cases)
 
 
+def load_plan(study_path: str | Path,
+              check_case: Callable[[dict[str, Any], str], None]) -> StudyPlan:
+    """Read the study file and its base case; every point's case checked before any work."""
+    from validation.edge import errors, files
+
+    spec_path = files.input_file("STUDY", study_path)
+    spec = errors.validate(StudySpec, files.read_toml("STUDY", spec_path))
+    case_path = (spec_path.parent / spec.study.case).resolve()
+    base_case = files.read_toml("study.case", files.input_file("study.case", case_path))
+    return plan(spec, base_case, str(case_path.parent), check_case)
+
+
 def execute(study: StudyPlan, out_dir: Path, *, workers: int | None = None,
             scheduler: str | None = None, plots: bool = True,
             progress: Callable[..., None] | None = None) -> dict[str, Any]:
