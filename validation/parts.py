@@ -29,7 +29,8 @@ from typing import Annotated, Any, Literal
 from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, field_validator
 
 from geometry import fea_mesh
-from geometry.parameters import DEFAULT_GEOMETRY, RobotGeometryParameters, parameters_from_dict
+from geometry import spec as geometry_spec
+from geometry.parameters import DEFAULT_GEOMETRY, RobotGeometryParameters
 from validation.edge import errors, files
 
 Progress = Callable[..., None]
@@ -64,17 +65,16 @@ def default_cache_dir() -> Path:
 
 
 def part_parameters(spec: PartSpec, base_dir: Path) -> RobotGeometryParameters:
-    """The geometry of a part: its ``config`` TOML (relative to ``base_dir``) or the defaults."""
+    """The geometry of a part: its ``config`` TOML (relative to ``base_dir``; the tables of
+    :class:`geometry.spec.GeometrySpec`, its ``[mesh]`` settings unused) or the defaults."""
     if spec.config is None:
         return DEFAULT_GEOMETRY
     path = Path(spec.config)
     if not path.is_absolute():
         path = base_dir / path
     data = files.read_toml("part.config", path)
-    try:
-        return parameters_from_dict(data)
-    except ValueError as exc:
-        raise ValueError(f"part.config = {spec.config!r}: {exc}") from None
+    geometry = errors.validate(geometry_spec.GeometrySpec, data, prefix="part.config")
+    return geometry.parameters()
 
 
 def _cached(msh: Path, digest: str) -> dict[str, Any] | None:

@@ -12,12 +12,8 @@ import numpy as np
 import pytest
 
 from geometry import coil_path, fea_mesh, membrane
-from geometry.parameters import (
-    DEFAULT_GEOMETRY,
-    FAEParameters,
-    FAUParameters,
-    parameters_from_dict,
-)
+from geometry.parameters import DEFAULT_GEOMETRY, FAEParameters, FAUParameters
+from geometry.spec import parameters_from_dict
 
 G = DEFAULT_GEOMETRY
 FAU = G.fae.fau
