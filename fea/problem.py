@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 
+from fea.embedded import Reinforcement
 from fea.materials import Material
 
 if TYPE_CHECKING:  # scikit-fem is imported by the solver itself, so `import fea` stays fast
@@ -33,6 +34,10 @@ class Region:
     boundaries: dict[str, np.ndarray]  # name -> facet indices (into mesh.facets)
     subdomains: dict[str, np.ndarray]  # name -> element indices
     analysis: Analysis = "3d"
+    # lower-dimensional groups not meshed in the host (embedded wires, fea.embedded):
+    # name -> (points (dim, m), line cells (k, 2 | 3)), and name -> points (dim, n)
+    lines: dict[str, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict)
+    points: dict[str, np.ndarray] = field(default_factory=dict)
 
 
 @dataclass
@@ -91,6 +96,7 @@ class Problem:
     constraints: list[Fixed | Rotation] = field(default_factory=list)
     loads: list[Pressure] = field(default_factory=list)
     volume_control: VolumeControl | None = None
+    reinforcements: list[Reinforcement] = field(default_factory=list)  # embedded wires
     # auto: mixed if any material is incompressible
     formulation: Literal["auto", "mixed", "displacement"] = "auto"
     steps: int = 10  # initial number of equal load steps

@@ -29,6 +29,7 @@ from fea.constitution import (
     yeoh_isochoric,
 )
 from fea.constraints import DirichletSet, dirichlet_set
+from fea.embedded import embedded_terms
 from fea.forms import (
     PointData,
     deformation_gradient,
@@ -266,14 +267,17 @@ class System:
             self.ramp = VolumeRamp(v0, float(self.vc.target_volume_mm3))
             self.n_vc = 1
         self.n = self.n_u + self.n_p + self.n_vc
+        self.embedded = embedded_terms(region, problem.reinforcements, self.basis_u)
         self.pattern = self._build_pattern()
         self.data_size = self.pattern.nnz  # length of Evaluation.data (see ``reduce_output``)
         self.reduced = False  # cells scatter only their local upper triangles
         self.keep_surface_data = False  # the Newton solver's symmetry test asks for it once
         self.chunks = self._chunks()
         n_cell_blocks = 4 if self.mixed else 1
-        self.surface_positions = self.pattern.positions(
-            list(range(n_cell_blocks, len(self.pattern.block_start))))
+        n_blocks = len(self.pattern.block_start) - (self.embedded is not None)
+        self.surface_positions = self.pattern.positions(list(range(n_cell_blocks, n_blocks)))
+        if self.embedded is not None:  # the wires' block is the last one
+            self.embedded_positions = self.pattern.positions([n_blocks])
         free = np.ones(self.n, dtype=bool)
         free[self.dirichlet.dofs] = False
         self.free = free
@@ -310,6 +314,8 @@ class System:
             fn = self.surfaces[self.vc.boundary].dofs[..., 0] // d
             last = np.full((fn.shape[0], 1), node_size.size - 1)
             blocks += [(fn, d, last, 1), (last, 1, fn, d), (last[:1], 1, last[:1], 1)]
+        if self.embedded is not None:
+            blocks += self.embedded.blocks()
         return SparsePattern(blocks, node_start, node_size)
 
     def reduce_output(self, target: np.ndarray, size: int) -> None:
@@ -350,6 +356,8 @@ class System:
                 parts.append(target[upper].ravel())
             ch.positions = np.concatenate(parts)
         self.surface_positions = target[self.surface_positions]
+        if self.embedded is not None:
+            self.embedded_positions = target[self.embedded_positions]
         self.data_size = size + 1
         self.reduced = True
 
@@ -456,6 +464,10 @@ class System:
             if is_vc:
                 vc_terms = st
         residual[: self.n_u] -= f_ext
+        wire_values = None
+        if self.embedded is not None:
+            wire_force, wire_values = self.embedded.evaluate(u, tangent)
+            residual[: self.n_u] += wire_force
         if self.vc is not None:
             residual[-1] = self.ramp.target(load_factor) - volumes[vc_name]
             if tangent:
@@ -469,5 +481,8 @@ class System:
                 surface_data = self.pattern.partial_data(self.surface_positions, values,
                                                          self.data_size)
                 data += surface_data
+            if wire_values is not None:
+                data += self.pattern.partial_data(self.embedded_positions, [wire_values],
+                                                  self.data_size)
         return Evaluation(residual, data, bad.min_det_f, bad.worst, float(np.linalg.norm(f_ext)),
                           volumes, surface_data if self.keep_surface_data else None, f_ext)
