@@ -47,6 +47,7 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
+from fea.case_reinforcement import ReinforcementSpec
 from fea.materials import LinearElasticMaterial, Material, YeohMaterial
 
 GeometryKind = Literal["thick_cylinder", "thick_sphere", "block", "mesh"]
@@ -215,6 +216,7 @@ class Case(_Strict):
     constraint: list[Annotated[FixedConstraint | RotationConstraint, Field(discriminator="kind")]]
     solver: SolverSpec = SolverSpec()
     output: OutputSpec = OutputSpec()
+    reinforcement: list[ReinforcementSpec] = []  # embedded wires (fea.case_reinforcement)
     base_dir: str = "."
 
     @model_validator(mode="after")

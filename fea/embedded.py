@@ -44,20 +44,32 @@ OUTSIDE_TOLERANCE = 0.25
 CANDIDATES = 24
 
 
+#: Rings on the section's perimeter when an axisymmetric wire section is spread out.
+SECTION_POINTS = 8
+
+
 @dataclass(frozen=True)
 class Reinforcement:
     """An embedded wire: the tagged ``group`` of ``Region.lines`` (3D) or ``Region.points``
-    (axisymmetric), with the wire's cross-section ``area_mm2`` and ``youngs_modulus_mpa``."""
+    (axisymmetric), with the wire's cross-section ``area_mm2`` and ``youngs_modulus_mpa``.
+
+    ``section_radius_mm`` (axisymmetric only; 0: the centre alone): spread each section's
+    ring over its centre and ``SECTION_POINTS`` rings on the circle of that radius (the wire's
+    radius), each with 1/9 of the area. A wire section is a rigid inclusion in silicone; a
+    centre ring alone ties the host at one point and, on the FAU, made it 4-9 % softer than the
+    meshed wire (docs/coil.md)."""
 
     group: str
     area_mm2: float
     youngs_modulus_mpa: float
+    section_radius_mm: float = 0.0
 
 
 @dataclass
 class Located:
     """Points located in host elements: ``element`` (n,), reference coordinates ``xi`` (n, dim),
-    ``outside_mm`` (n,) distance outside the host element (0 inside)."""
+    ``outside_mm`` (n,) distance outside the host element (0 inside; outside: the distance to
+    the element point of the clipped barycentric coordinates, an upper bound)."""
 
     element: np.ndarray
     xi: np.ndarray
@@ -257,6 +269,20 @@ def _truss_cells(basis_u, pts: np.ndarray, cells: np.ndarray, label: str):
     return dofs, g, t, length * gw
 
 
+def _spread(x: np.ndarray, rf: Reinforcement, label: str) -> tuple[np.ndarray, float]:
+    """Ring points of the sections (centres, or centres + perimeter rings) and their area."""
+    rs = rf.section_radius_mm
+    if not (isinstance(rs, int | float) and np.isfinite(rs) and 0.0 <= rs < x[0].min()):
+        raise ValueError(f"{label} is not allowed with section_radius_mm = {rs!r}: a number "
+                         f">= 0 and below the smallest ring radius {x[0].min():g} mm")
+    if rs == 0.0:
+        return x, rf.area_mm2
+    ang = 2.0 * np.pi * np.arange(SECTION_POINTS) / SECTION_POINTS
+    ring = rs * np.stack([np.cos(ang), np.sin(ang)])
+    pts = np.concatenate([x, *(x + ring[:, k : k + 1] for k in range(SECTION_POINTS))], axis=1)
+    return pts, rf.area_mm2 / (SECTION_POINTS + 1)
+
+
 def embedded_terms(region, reinforcements, basis_u) -> EmbeddedTerms | None:
     """Locate the wires of ``reinforcements`` in ``region``'s host mesh (ValueError naming
     ``reinforcements[i]`` for a bad entry); None without reinforcement."""
@@ -297,13 +323,14 @@ def embedded_terms(region, reinforcements, basis_u) -> EmbeddedTerms | None:
             x = np.asarray(groups[rf.group], float)
             if x.ndim != 2 or x.shape[0] != 2 or x.shape[1] == 0 or not np.all(x[0] > 0):
                 raise ValueError(f"{label} is not allowed: ring centres (2, n) with r > 0")
+            x, area = _spread(x, rf, label)
             where = locate(basis_u, x, label)
             phi, _ = _shape(elem, where.xi, na)
             R = x[0]
             dofs = all_dofs[where.element]
             g = (phi / R[:, None])[:, None, :]
             t = np.ones((x.shape[1], 1, 1))
-            weight = (2.0 * np.pi * R * rf.area_mm2)[:, None]
+            weight = (2.0 * np.pi * R * area)[:, None]
         else:
             raise ValueError(
                 f"{key} is not allowed for a {region.analysis!r} analysis: embedded wires need "

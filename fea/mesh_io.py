@@ -13,7 +13,9 @@ the gmsh API do (:data:`GMSH_TO_SKFEM`). ``tests/fea/test_mesh_io.py`` checks bo
 Physical groups (meshio ``field_data`` + ``cell_data["gmsh:physical"]``) of the mesh's
 dimension become subdomains (element indices); groups one dimension lower become boundaries
 (facet indices into ``mesh.facets``), matched by the facets' VERTICES, never by midpoints
-(a curved quadratic facet's straight-facet midpoint can miss the tagged surface).
+(a curved quadratic facet's straight-facet midpoint can miss the tagged surface). Lower
+groups (3D line groups, point groups) go to ``Region.lines`` / ``Region.points`` with their own
+coordinates: the embedded wires of ``fea.embedded``.
 
 Names follow the geometry package's contract: boundaries ``cavity_L1``..,
 ``cavity_E{i}_L{j}``, ``base``, ``top``, ``axis``; volumes ``silicone``, ``coil``,
@@ -165,7 +167,31 @@ def region_from_meshio(
         for tag in np.unique(facet_tags):
             name = names.get((int(tag), dim - 1), f"tag_{int(tag)}")
             boundaries[name] = np.unique(facet_index[facet_tags == tag])
-    return Region(mesh=mesh, boundaries=boundaries, subdomains=subdomains, analysis=analysis)
+    lines, points = _embedded_groups(mesh_io, names, dim)
+    return Region(mesh=mesh, boundaries=boundaries, subdomains=subdomains, analysis=analysis,
+                  lines=lines, points=points)
+
+
+def _embedded_groups(mesh_io, names: dict, dim: int) -> tuple[dict, dict]:
+    """Groups below the boundaries' dimension, kept with their own coordinates (their nodes
+    need not be nodes of the volume cells): 3D line groups (``line`` / ``line3`` cells ->
+    ``(points (3, m), cells)``) and point groups (``vertex`` cells -> ``(dim, n)``)."""
+    xyz = np.asarray(mesh_io.points, dtype=np.float64)[:, :dim]
+    lines: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+    points: dict[str, np.ndarray] = {}
+    kinds = (("line", "line3") if dim == 3 else ()) + ("vertex",)
+    for kind in kinds:
+        cells, tags = _gather(mesh_io, kind)
+        for tag in np.unique(tags) if len(cells) else ():
+            group_dim = 0 if kind == "vertex" else 1
+            name = names.get((int(tag), group_dim), f"tag_{int(tag)}")
+            sel = cells[tags == tag]
+            used, inverse = np.unique(sel, return_inverse=True)
+            if kind == "vertex":
+                points[name] = np.ascontiguousarray(xyz[used].T)
+            else:
+                lines[name] = (np.ascontiguousarray(xyz[used].T), inverse.reshape(sel.shape))
+    return lines, points
 
 
 def read_msh(path: str | Path, analysis: Analysis | None = None) -> Region:

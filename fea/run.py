@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 
 from fea.case import COMPONENTS, Case, build_materials
+from fea.case_reinforcement import build_reinforcements
 from fea.problem import Fixed, Pressure, Problem, Region, Rotation, Solution
 
 #: Closed-form shape of each built-in geometry with one.
@@ -104,6 +105,7 @@ def build_problem(case: Case, region: Region) -> Problem:
         materials=build_materials(case.material, sorted(region.subdomains)),
         constraints=constraints,
         loads=loads,
+        reinforcements=build_reinforcements(case.reinforcement, region),
         formulation=case.solver.formulation,
         steps=case.load.steps,
         max_newton_iterations=case.solver.max_newton_iterations,

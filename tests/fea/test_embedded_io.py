@@ -1,0 +1,97 @@
+"""Embedded wires through the mesh file and the case file: ``read_msh`` keeps line and point
+groups (their nodes are not nodes of the volume cells), ``[[reinforcement]]`` validates."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from fea.case import parse_case
+from fea.case_reinforcement import build_reinforcements
+from fea.mesh_io import read_msh
+
+
+def _write_box_with_wire(path, order: int) -> None:
+    import gmsh
+
+    gmsh.initialize(readConfigFiles=False, interruptible=False)
+    try:
+        gmsh.option.setNumber("General.Terminal", 0)
+        occ = gmsh.model.occ
+        box = occ.addBox(0, 0, 0, 2, 2, 2)
+        a, b = occ.addPoint(0.3, 0.7, 0.5), occ.addPoint(1.6, 1.1, 1.4)
+        wire = occ.addLine(a, b)  # not embedded: its nodes are not tet nodes
+        lone = occ.addPoint(1.0, 1.0, 1.0)
+        occ.synchronize()
+        gmsh.model.addPhysicalGroup(3, [box], name="silicone")
+        gmsh.model.addPhysicalGroup(1, [wire], name="coil")
+        gmsh.model.addPhysicalGroup(0, [lone], name="probe")
+        gmsh.option.setNumber("Mesh.MeshSizeMax", 0.7)
+        gmsh.model.mesh.setSize([(0, a), (0, b)], 0.2)
+        gmsh.model.mesh.generate(3)
+        gmsh.model.mesh.setOrder(order)
+        gmsh.option.setNumber("Mesh.MshFileVersion", 4.1)
+        gmsh.write(str(path))
+    finally:
+        gmsh.finalize()
+
+
+@pytest.mark.parametrize("order", [1, 2])
+def test_read_msh_keeps_line_and_point_groups(tmp_path, order):
+    path = tmp_path / "box.msh"
+    _write_box_with_wire(path, order)
+    region = read_msh(path, analysis="3d")
+    pts, cells = region.lines["coil"]
+    assert cells.shape[1] == (2 if order == 1 else 3)
+    assert pts.shape[0] == 3 and cells.max() == pts.shape[1] - 1
+    # the cells' ends chain from (0.3, 0.7, 0.5) to (1.6, 1.1, 1.4): total length
+    ends = pts[:, cells[:, :2]]
+    length = np.linalg.norm(ends[:, :, 1] - ends[:, :, 0], axis=0).sum()
+    assert length == pytest.approx(math.dist((0.3, 0.7, 0.5), (1.6, 1.1, 1.4)), rel=1e-12)
+    assert np.allclose(region.points["probe"], [[1.0], [1.0], [1.0]])
+    assert set(region.subdomains) == {"silicone"}
+
+
+def _case(reinforcement):
+    return {
+        "geometry": {"kind": "mesh", "file": "fau.msh", "analysis": "axisymmetric"},
+        "material": {"name": "dragon-skin-10-medium"},
+        "load": {"cavity": [{"boundary": "cavity_L1", "pressure_kpa": 45.0}]},
+        "constraint": [{"boundary": "base"}],
+        "reinforcement": [reinforcement],
+    }
+
+
+@pytest.mark.parametrize(("table", "message"), [
+    ({"group": "coil", "diameter_mm": -1.0, "material": "steel"},
+     "reinforcement.0.diameter_mm = -1.0 is not allowed: must be > 0"),
+    ({"group": "coil", "diameter_mm": 1.0},
+     "reinforcement.0.youngs_modulus_mpa is missing|reinforcement.0.youngs_modulus_mpa = None"),
+    ({"group": "coil", "diameter_mm": 1.0, "material": "steel", "youngs_modulus_mpa": 1.0},
+     "reinforcement.0.youngs_modulus_mpa = 1.0 is not allowed: give either material or"),
+    ({"group": "coil", "diameter_mm": 1.0, "material": "ecoflex-00-30"},
+     "reinforcement.0.material = 'ecoflex-00-30' is not allowed: must be a linear-elastic"),
+    ({"group": "coil", "diameter_mm": 1.0, "material": "steel", "area_mm2": 1.0},
+     "reinforcement.0.area_mm2 is not allowed: unknown key"),
+])
+def test_reinforcement_table_errors_name_the_key(table, message):
+    with pytest.raises(ValueError, match=message):
+        parse_case(_case(table))
+
+
+def test_reinforcement_table_builds_the_core_wire():
+    from types import SimpleNamespace
+
+    region = SimpleNamespace(analysis="axisymmetric", lines={},
+                             points={"coil": np.array([[13.25], [9.0]])})
+
+    case = parse_case(_case({"group": "coil", "diameter_mm": 1.0, "material": "steel"}))
+    (rf,) = build_reinforcements(case.reinforcement, region)
+    assert rf.area_mm2 == pytest.approx(math.pi / 4)
+    assert rf.youngs_modulus_mpa == 2.0e5
+    assert rf.section_radius_mm == 0.5
+    case = parse_case(_case({"group": "wire", "diameter_mm": 1.0, "youngs_modulus_mpa": 3e3}))
+    with pytest.raises(ValueError, match=r"reinforcement\[0\]\.group = 'wire' is not allowed"):
+        build_reinforcements(case.reinforcement, region)

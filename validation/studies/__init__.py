@@ -1,0 +1,1 @@
+"""Studies: model-vs-FEA comparisons and FEA verification runs on the robot's own parts."""
