@@ -17,13 +17,17 @@ negligible).
   axial stiffness is E A sin^4(beta) per wire length (3e-7 E A at the FAU's beta = 1.4 deg) and
   its hoop stiffness is cos^3(beta) = 0.9991 of the ring's (docs/coil.md).
 
-Both use a St. Venant-Kirchhoff law in the wire: Green strain e = (lambda^2 - 1) / 2, second
-Piola stress S = E e, energy per reference volume W = E e^2 / 2. With f = F t (3D; axisym:
-the hoop stretch as a 1-vector) and g_a = (grad phi_a) . t (axisym: phi_a / R):
+Both use a law linear in the stretch: engineering (Biot) strain e = lambda - 1, axial force
+N = E A e, energy per reference volume W = E e^2 / 2. With f the stretched unit direction
+(lambda = |f|; axisym: the hoop stretch as a 1-vector), g_A = d f / d u_A and
+s = E (lambda - 1) / lambda:
 
-    energy   Pi      = sum_q w_q E e_q^2 / 2                   (w_q = A dS_q, N mm)
-    residual r_(a,c) = sum_q w_q S_q f_c g_a
-    tangent  K_(ac,bd) = sum_q w_q g_a g_b (E f_c f_d + S_q delta_cd)   (material + geometric)
+    energy   Pi        = sum_q w_q E e_q^2 / 2                          (w_q = A dS_q, N mm)
+    residual r_(A,k)   = sum_q w_q s_q f_k g_A
+    tangent  K_(Ak,Bl) = sum_q w_q g_A g_B (E f_k f_l / lambda^3 + s_q delta_kl)
+
+The law is linear in the stretch: a ring's hoop stretch is linear in u_r, so its energy is
+exactly quadratic in axisymmetry (the Newton iterations see no wire nonlinearity there).
 
 For small strain, a ring adds the radial stiffness 2 pi E A / R (N/mm, whole ring), i.e.
 E A / R^2 per unit length of circumference.
@@ -207,9 +211,9 @@ class EmbeddedTerms:
         return self.t + np.einsum("cqa,cak->cqk", self.g, u[self.dofs[..., :m]])
 
     def strain(self, u: np.ndarray) -> np.ndarray:
-        """Green strain e = (lambda^2 - 1) / 2 (c, q) (axial, or hoop in axisymmetry)."""
+        """Engineering (Biot) strain lambda - 1 (c, q): axial, or hoop in axisymmetry."""
         f = self._stretch(u)
-        return 0.5 * (np.einsum("cqk,cqk->cq", f, f) - 1.0)
+        return np.sqrt(np.einsum("cqk,cqk->cq", f, f)) - 1.0
 
     def energy(self, u: np.ndarray) -> float:
         """Strain energy of the wires (N mm)."""
@@ -221,23 +225,77 @@ class EmbeddedTerms:
         (c, A, dim, A, dim) for :meth:`blocks` (None without ``tangent``)."""
         m, d = self.components, self.dim
         f = self._stretch(u)
-        e = 0.5 * (np.einsum("cqk,cqk->cq", f, f) - 1.0)
-        S = self.modulus * e
-        r = np.einsum("cq,cqa,cqk->cak", self.weight * S, self.g, f)
+        lam = np.sqrt(np.einsum("cqk,cqk->cq", f, f))
+        s = self.modulus * (lam - 1.0) / lam  # dW/df = s f
+        r = np.einsum("cq,cqa,cqk->cak", self.weight * s, self.g, f)
         force = np.bincount(self.dofs[..., :m].ravel(), r.ravel(), minlength=self.n_u)
         if not tangent:
             return force, None
         nc, _, na = self.g.shape
-        wg = self.weight[..., None] * self.g  # (c, q, A)
         K = np.zeros((nc, na, d, na, d))
-        # material part: (w E) (g_a f_k) (g_b f_l); geometric part: w S g_a g_b delta_kl
+        # d2W/df2 = (E / lambda^3) f f^T + s I: the material and the geometric part
         gf = self.g[..., None] * f[:, :, None, :]  # (c, q, A, m)
-        wgf = (self.modulus[..., None, None] * self.weight[..., None, None]) * gf
+        wgf = (self.weight * self.modulus / lam**3)[..., None, None] * gf
         K[:, :, :m, :, :m] = np.einsum("cqak,cqbl->cakbl", gf, wgf)
-        geo = np.einsum("cqa,cqb->cab", wg * S[..., None], self.g)
+        geo = np.einsum("cqa,cqb->cab", (self.weight * s)[..., None] * self.g, self.g)
         for k in range(m):
             K[:, :, k, :, k] += geo
         return force, K
+
+
+    # -- mixed form: the wire stress as an unknown (used by fea.system) ----------------------
+    @property
+    def weight_norm(self) -> float:
+        """||w||: the scale of the stretch residual (a relative strain error)."""
+        return float(np.linalg.norm(self.weight))
+
+    @property
+    def n_stress(self) -> int:
+        """Number of wire-stress unknowns (one per Gauss point)."""
+        return self.weight.size
+
+    def stress_blocks(self, first_node: int) -> list[tuple[np.ndarray, int, np.ndarray, int]]:
+        """Pattern blocks of the mixed form: (u, u), (u, sigma), (sigma, u), (sigma, sigma);
+        the stress unknowns are pattern nodes ``first_node + (c q)``."""
+        nodes = self.dofs[..., 0] // self.dim
+        sn = first_node + np.arange(self.n_stress).reshape(self.weight.shape)
+        return [(nodes, self.dim, nodes, self.dim), (nodes, self.dim, sn, 1),
+                (sn, 1, nodes, self.dim), (sn, 1, sn, 1)]
+
+    def mixed(self, u: np.ndarray, sigma: np.ndarray, tangent: bool):
+        """Perturbed-Lagrangian wire: Pi = sum_q w (sigma (lambda - 1) - sigma^2 / (2 E)).
+
+        Eliminating sigma gives the Biot wire of :meth:`evaluate` (sigma = E (lambda - 1)). As
+        an unknown, sigma follows the Newton update of the linearised stretch, so a step that
+        rotates a stiff wire (its stretch error is quadratic in the rotation) does not turn
+        that error into E-sized forces: it stays in the stretch residual (like the u/p
+        pressure of an incompressible solid). Returns (r_u (n_u,), r_sigma (c q,) = w (lambda
+        - 1 - sigma / E), tangent values of :meth:`stress_blocks` or None).
+        """
+        m, d = self.components, self.dim
+        f = self._stretch(u)
+        lam = np.sqrt(np.einsum("cqk,cqk->cq", f, f))
+        sig = sigma.reshape(self.weight.shape)
+        n = f / lam[..., None]  # d lambda / d f
+        r = np.einsum("cq,cqa,cqk->cak", self.weight * sig, self.g, n)
+        r_u = np.bincount(self.dofs[..., :m].ravel(), r.ravel(), minlength=self.n_u)
+        r_s = (self.weight * (lam - 1.0 - sig / self.modulus)).ravel()
+        if not tangent:
+            return r_u, r_s, None
+        nc, nq, na = self.g.shape
+        # K_uu = w sigma g g (I - n n) / lambda: the geometric part only
+        c = self.weight * sig / lam
+        K = np.zeros((nc, na, d, na, d))
+        gg = np.einsum("cqa,cqb,cq->cqab", self.g, self.g, c)
+        K[:, :, :m, :, :m] = -np.einsum("cqab,cqk,cql->cakbl", gg, n, n)
+        geo = gg.sum(axis=1)
+        for k in range(m):
+            K[:, :, k, :, k] += geo
+        K_us = np.zeros((nc, na, d, nq))
+        K_us[:, :, :m, :] = np.einsum("cq,cqa,cqk->cakq", self.weight, self.g, n)
+        eye = np.eye(nq)
+        K_ss = -(self.weight / self.modulus)[:, :, None] * eye  # (c, q, q)
+        return r_u, r_s, [K, K_us, K_us.transpose(0, 3, 1, 2), K_ss]
 
 
 def _truss_cells(basis_u, pts: np.ndarray, cells: np.ndarray, label: str):

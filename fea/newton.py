@@ -179,6 +179,8 @@ class NewtonSolver:
         parts = [np.linalg.norm(r_u) / scale]
         if s.mixed:
             parts.append(np.linalg.norm(r[s.n_u : s.n_u + s.n_p]) / np.linalg.norm(s.p_volume))
+        if s.n_w:  # embedded wires: stretch residual (fea.embedded), weighted by A dS
+            parts.append(np.linalg.norm(r[s.w0 : s.w0 + s.n_w]) / s.embedded.weight_norm)
         if s.vc is not None:
             parts.append(abs(r[-1]) / s.ramp.target(t))
         return float(sum(v * v for v in parts)), [float(v) for v in parts]

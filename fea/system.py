@@ -266,18 +266,21 @@ class System:
             v0 = surface_terms(pd, np.zeros(self.n_u), self.analysis, False, False).volume
             self.ramp = VolumeRamp(v0, float(self.vc.target_volume_mm3))
             self.n_vc = 1
-        self.n = self.n_u + self.n_p + self.n_vc
+        # embedded wires (fea.embedded): their stresses are unknowns after the pressure dofs
         self.embedded = embedded_terms(region, problem.reinforcements, self.basis_u)
+        self.n_w = 0 if self.embedded is None else self.embedded.n_stress
+        self.w0 = self.n_u + self.n_p  # first wire-stress dof
+        self.n = self.n_u + self.n_p + self.n_w + self.n_vc
         self.pattern = self._build_pattern()
         self.data_size = self.pattern.nnz  # length of Evaluation.data (see ``reduce_output``)
         self.reduced = False  # cells scatter only their local upper triangles
         self.keep_surface_data = False  # the Newton solver's symmetry test asks for it once
         self.chunks = self._chunks()
         n_cell_blocks = 4 if self.mixed else 1
-        n_blocks = len(self.pattern.block_start) - (self.embedded is not None)
+        n_blocks = len(self.pattern.block_start) - (4 if self.embedded is not None else 0)
         self.surface_positions = self.pattern.positions(list(range(n_cell_blocks, n_blocks)))
-        if self.embedded is not None:  # the wires' block is the last one
-            self.embedded_positions = self.pattern.positions([n_blocks])
+        if self.embedded is not None:  # the wires' four blocks are the last ones
+            self.embedded_positions = self.pattern.positions(list(range(n_blocks, n_blocks + 4)))
         free = np.ones(self.n, dtype=bool)
         free[self.dirichlet.dofs] = False
         self.free = free
@@ -298,6 +301,7 @@ class System:
         node_size = [np.full(n_nodes_u, d)]
         if self.mixed:
             node_size.append(np.ones(self.n_p, dtype=np.int64))
+        node_size.append(np.ones(self.n_w, dtype=np.int64))
         if self.vc is not None:
             node_size.append(np.ones(1, dtype=np.int64))
         node_size = np.concatenate(node_size).astype(np.int64)
@@ -315,7 +319,7 @@ class System:
             last = np.full((fn.shape[0], 1), node_size.size - 1)
             blocks += [(fn, d, last, 1), (last, 1, fn, d), (last[:1], 1, last[:1], 1)]
         if self.embedded is not None:
-            blocks += self.embedded.blocks()
+            blocks += self.embedded.stress_blocks(n_nodes_u + self.n_p)
         return SparsePattern(blocks, node_start, node_size)
 
     def reduce_output(self, target: np.ndarray, size: int) -> None:
@@ -466,7 +470,9 @@ class System:
         residual[: self.n_u] -= f_ext
         wire_values = None
         if self.embedded is not None:
-            wire_force, wire_values = self.embedded.evaluate(u, tangent)
+            w1 = self.w0 + self.n_w
+            wire_force, residual[self.w0 : w1], wire_values = self.embedded.mixed(
+                u, x[self.w0 : w1], tangent)
             residual[: self.n_u] += wire_force
         if self.vc is not None:
             residual[-1] = self.ramp.target(load_factor) - volumes[vc_name]
@@ -482,7 +488,7 @@ class System:
                                                          self.data_size)
                 data += surface_data
             if wire_values is not None:
-                data += self.pattern.partial_data(self.embedded_positions, [wire_values],
+                data += self.pattern.partial_data(self.embedded_positions, wire_values,
                                                   self.data_size)
         return Evaluation(residual, data, bad.min_det_f, bad.worst, float(np.linalg.norm(f_ext)),
                           volumes, surface_data if self.keep_surface_data else None, f_ext)

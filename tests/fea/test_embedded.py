@@ -88,12 +88,11 @@ def _expansion(basis, eps: float, dims: int) -> np.ndarray:
 
 @pytest.mark.parametrize("eps", [1e-3, 0.2])
 def test_free_ring_energy_and_reaction_closed_form(eps):
-    """A ring of radius R expanded by lambda = 1 + eps: Pi = 2 pi R A E e^2/2 with the Green
-    strain e = (lambda^2 - 1)/2, and the radial reaction dPi/d eps = 2 pi R A E e lambda."""
+    """A ring of radius R expanded by lambda = 1 + eps: Pi = 2 pi R A E eps^2/2 (the wire's
+    engineering strain is eps) and the radial reaction dPi/d eps = 2 pi R A E eps."""
     R, A, E = 0.35, 0.01, 2.0e5
-    e = ((1 + eps) ** 2 - 1) / 2
-    energy = 2 * math.pi * R * A * E * e * e / 2
-    reaction = 2 * math.pi * R * A * E * e * (1 + eps)
+    energy = 2 * math.pi * R * A * E * eps * eps / 2
+    reaction = 2 * math.pi * R * A * E * eps
     # 3D: a closed ring of 64 quadratic cells around the box's centre line
     region = box_region(3, 3)
     phi = np.linspace(0.0, 2 * np.pi, 129)[:-1]
@@ -265,3 +264,71 @@ def test_reinforced_tube_matches_composite_lame_closed_form(analysis):
         assert errors[-1] < 0.6 * errors[0]  # first order in the ring spacing
     else:
         assert errors[0] < 0.02
+
+
+def test_steel_ring_does_not_slow_newton_in_3d():
+    """A steel wire (E = 200 GPa, d = 1 mm) in an incompressible silicone tube (Dragon Skin 10
+    Medium) at a finite inflation: Newton needs at most 1.5x the iterations of the silicone
+    alone at the same load steps (a meshed steel wire stalled Newton, DESIGN.md), and the ring
+    holds the wall at r_c (its hoop strain stays below 1e-3 while the tube inflates)."""
+    from fea.materials.library import get_material
+
+    a, b, rc, s = 5.0, 10.0, 7.5, 2.0
+    silicone = get_material("dragon-skin-10-medium")
+    counts, strains = [], []
+    for coil in (False, True):
+        region, fixed, rf = _tube_3d(a, b, s, 6, 6, rc, math.pi / 4, 2.0e5, 8)
+        problem = Problem(region, {"*": silicone}, fixed, [Pressure("inner", 0.02)],
+                          reinforcements=rf if coil else [], steps=2)
+        sol = solve(problem, progress=False)
+        assert sol.converged, sol.message
+        counts.append(sol.newton_iterations_total)
+        strains.append(_inner_displacement(sol, a) / a)
+        if coil:
+            term = embedded_terms(region, rf, sol.basis_u)
+            assert np.abs(term.strain(sol.steps[-1].u)).max() < 1e-3
+    assert strains[0] > 0.05 and strains[1] < 0.5 * strains[0]
+    assert counts[1] <= 1.5 * counts[0], counts
+
+
+def test_mixed_wire_tangent_matches_central_differences():
+    """The mixed form (wire stress as unknown, as fea.system assembles it): its residual is
+    the gradient of sum w (sigma (lambda - 1) - sigma^2 / 2E), its tangent the Hessian, and at
+    sigma = E (lambda - 1) its force equals the condensed (Biot) wire's."""
+    region = box_region(3, 3, distort=0.2, seed=3)
+    region.lines = {"coil": _helix(1.25, 20, True)}
+    basis = _basis(region)
+    term = embedded_terms(region, [Reinforcement("coil", 0.01, 1000.0)], basis)
+    rng = np.random.default_rng(4)
+    n_u, n_s = basis.N, term.n_stress
+    u = 0.05 * rng.standard_normal(n_u)
+    sigma = 50.0 * rng.standard_normal(n_s)
+    r_u, r_s, blocks = term.mixed(u, sigma, True)
+    # assemble the (u, sigma) matrix
+    sdofs = n_u + np.arange(n_s).reshape(term.weight.shape)  # (c, q)
+    rows_u = term.dofs  # (c, A, dim)
+    parts = [(rows_u, rows_u), (rows_u, sdofs), (sdofs, rows_u), (sdofs, sdofs)]
+    data, ri, ci = [], [], []
+    for (r, c), v in zip(parts, blocks, strict=True):
+        nc = v.shape[0]
+        rr = np.broadcast_to(r.reshape(nc, -1)[:, :, None], (nc, r[0].size, c[0].size))
+        cc = np.broadcast_to(c.reshape(nc, -1)[:, None, :], (nc, r[0].size, c[0].size))
+        data.append(v.reshape(nc, r[0].size, c[0].size).ravel())
+        ri.append(rr.ravel())
+        ci.append(cc.ravel())
+    n = n_u + n_s
+    K = sp.coo_matrix((np.concatenate(data), (np.concatenate(ri), np.concatenate(ci))),
+                      shape=(n, n)).tocsr()
+    assert abs(K - K.T).max() <= 1e-12 * abs(K).max()
+    z = np.concatenate([u, sigma])
+    h = 1e-6
+    for _ in range(3):
+        d = rng.standard_normal(n)
+        p1 = term.mixed((z + h * d)[:n_u], (z + h * d)[n_u:], False)
+        p0 = term.mixed((z - h * d)[:n_u], (z - h * d)[n_u:], False)
+        fd = (np.concatenate(p1[:2]) - np.concatenate(p0[:2])) / (2 * h)
+        assert np.linalg.norm(fd - K @ d) <= 1e-6 * np.linalg.norm(K @ d)
+    lam = term.strain(u) + 1.0
+    r_u, _, _ = term.mixed(u, (term.modulus * (lam - 1.0)).ravel(), False)
+    force, _ = term.evaluate(u, False)
+    assert np.allclose(r_u, force, rtol=1e-12, atol=1e-12 * np.abs(force).max())

@@ -183,6 +183,11 @@ def compare(size_mm: float = 1.0, pressure_kpa: float = 45.0, steps: int = 9,
             "max_abs_difference": worst}
 
 
+def _plain(value: Any) -> Any:
+    """JSON for numpy scalars."""
+    return value.item() if isinstance(value, np.generic) else str(value)
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m validation.studies.coil_embedded")
     ap.add_argument("--size-mm", type=float, default=1.0)
@@ -196,7 +201,7 @@ def main(argv: list[str] | None = None) -> int:
     res = compare(args.size_mm, args.pressure_kpa, args.steps,
                   embedded_size_mm=args.embedded_size_mm, spread=args.spread)
     if args.json:
-        print(json.dumps(res, indent=1))
+        print(json.dumps(res, indent=1, default=_plain))
         return 0
     for name in ("reference", "embedded"):
         m = res[name]

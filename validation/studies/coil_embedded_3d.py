@@ -93,12 +93,19 @@ def solve_case(region: Region, fae: FAEParameters, coil: bool, pressure_kpa: flo
     return out
 
 
+def _plain(value: Any) -> Any:
+    """JSON for numpy scalars."""
+    return value.item() if isinstance(value, np.generic) else str(value)
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m validation.studies.coil_embedded_3d")
     ap.add_argument("--size-mm", type=float, default=5.0)
     ap.add_argument("--thin-elements", type=int, default=1)
     ap.add_argument("--pressure-kpa", type=float, default=45.0)
     ap.add_argument("--steps", type=int, default=9)
+    ap.add_argument("--only", choices=("silicone", "coil"), default=None,
+                    help="run one of the two cases")
     args = ap.parse_args(argv)
     fae = FAEParameters(layers=1)
     with tempfile.TemporaryDirectory() as tmp:
@@ -107,13 +114,15 @@ def main(argv: list[str] | None = None) -> int:
         region = read_msh(path, analysis="3d")
     region.lines = {"coil": helix_lines(fae)}
     res = {"mesh": {k: report[k] for k in ("nodes", "elements", "min_scaled_jacobian")}}
-    for coil in (False, True):
+    cases = {"silicone": (False,), "coil": (True,)}.get(args.only, (False, True))
+    for coil in cases:
         res["with_coil" if coil else "silicone_alone"] = solve_case(
             region, fae, coil, args.pressure_kpa, args.steps)
-        print(json.dumps(res, indent=1), flush=True)
-    a, b = res["silicone_alone"], res["with_coil"]
-    res["iteration_ratio"] = b["newton_iterations"] / max(a["newton_iterations"], 1)
-    print(json.dumps(res, indent=1))
+        print(json.dumps(res, indent=1, default=_plain), flush=True)
+    if len(cases) == 2:
+        a, b = res["silicone_alone"], res["with_coil"]
+        res["iteration_ratio"] = b["newton_iterations"] / max(a["newton_iterations"], 1)
+    print(json.dumps(res, indent=1, default=_plain))
     return 0
 
 
