@@ -303,7 +303,7 @@ def test_mixed_wire_tangent_matches_central_differences():
     n_u, n_s = basis.N, term.n_stress
     u = 0.05 * rng.standard_normal(n_u)
     sigma = 50.0 * rng.standard_normal(n_s)
-    r_u, r_s, blocks = term.mixed(u, sigma, True)
+    _, _, blocks = term.mixed(u, sigma, True)
     # assemble the (u, sigma) matrix
     sdofs = n_u + np.arange(n_s).reshape(term.weight.shape)  # (c, q)
     rows_u = term.dofs  # (c, A, dim)
