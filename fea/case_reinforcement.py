@@ -7,7 +7,7 @@
     diameter_mm = 1.0       # the wire's diameter: area pi d^2 / 4
     material = "steel"      # a linear-elastic library entry, or youngs_modulus_mpa = 2e5
 
-Errors name the key, e.g. ``reinforcement.0.diameter_mm = -1 is not allowed: must be > 0``.
+Errors name the key, e.g. ``reinforcement[0].diameter_mm = -1 is not allowed: must be > 0``.
 """
 
 from __future__ import annotations

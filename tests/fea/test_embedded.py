@@ -12,8 +12,10 @@ import scipy.sparse as sp
 import skfem
 
 from fea.embedded import OUTSIDE_TOLERANCE, Reinforcement, embedded_terms, locate
+from fea.job import Job
 from fea.materials import LinearElasticMaterial
-from fea.problem import Fixed, Pressure, Problem, Region, solve
+from fea.problem import Fixed, Pressure, Problem, Region
+from fea.solve import solve
 from tests.fea._core_meshes import box_region, tag_facets
 
 
@@ -251,8 +253,8 @@ def test_reinforced_tube_matches_composite_lame_closed_form(analysis):
         else:
             region, fixed, rf = _tube_3d(a, b, s, 10, 8, rc, 1.0, EA, 8)
         problem = Problem(region, {"*": LinearElasticMaterial(E, nu)}, fixed,
-                          [Pressure("inner", p)], reinforcements=rf, steps=1)
-        sol = solve(problem, progress=False)
+                          [Pressure("inner", p)], reinforcements=rf)
+        sol = solve(problem, Job(steps=1))
         assert sol.converged, sol.message
         ua = _inner_displacement(sol, a)
         ref = lame_ring_tube(a, b, rc, E, nu, p, EA / (rc * rc * s))
@@ -279,8 +281,8 @@ def test_steel_ring_does_not_slow_newton_in_3d():
     for coil in (False, True):
         region, fixed, rf = _tube_3d(a, b, s, 6, 6, rc, math.pi / 4, 2.0e5, 8)
         problem = Problem(region, {"*": silicone}, fixed, [Pressure("inner", 0.02)],
-                          reinforcements=rf if coil else [], steps=2)
-        sol = solve(problem, progress=False)
+                          reinforcements=rf if coil else [])
+        sol = solve(problem, Job(steps=2))
         assert sol.converged, sol.message
         counts.append(sol.newton_iterations_total)
         strains.append(_inner_displacement(sol, a) / a)

@@ -8,9 +8,9 @@ import math
 import numpy as np
 import pytest
 
-from fea.case import parse_case
 from fea.case_reinforcement import build_reinforcements
 from fea.mesh_io import read_msh
+from validation.cli.fea import case_from_dict as parse_case
 
 
 def _write_box_with_wire(path, order: int) -> None:
@@ -66,15 +66,15 @@ def _case(reinforcement):
 
 @pytest.mark.parametrize(("table", "message"), [
     ({"group": "coil", "diameter_mm": -1.0, "material": "steel"},
-     "reinforcement.0.diameter_mm = -1.0 is not allowed: must be > 0"),
+     r"reinforcement\[0\]\.diameter_mm = -1.0 is not allowed: must be > 0"),
     ({"group": "coil", "diameter_mm": 1.0},
-     "reinforcement.0.youngs_modulus_mpa is missing|reinforcement.0.youngs_modulus_mpa = None"),
+     r"reinforcement\[0\]\.youngs_modulus_mpa = None is not allowed: required unless"),
     ({"group": "coil", "diameter_mm": 1.0, "material": "steel", "youngs_modulus_mpa": 1.0},
-     "reinforcement.0.youngs_modulus_mpa = 1.0 is not allowed: give either material or"),
+     r"reinforcement\[0\]\.youngs_modulus_mpa = 1.0 is not allowed: give either material or"),
     ({"group": "coil", "diameter_mm": 1.0, "material": "ecoflex-00-30"},
-     "reinforcement.0.material = 'ecoflex-00-30' is not allowed: must be a linear-elastic"),
+     r"reinforcement\[0\]\.material = 'ecoflex-00-30' is not allowed: must be a linear-elastic"),
     ({"group": "coil", "diameter_mm": 1.0, "material": "steel", "area_mm2": 1.0},
-     "reinforcement.0.area_mm2 is not allowed: unknown key"),
+     r"reinforcement\[0\]\.area_mm2 is not allowed: unknown key"),
 ])
 def test_reinforcement_table_errors_name_the_key(table, message):
     with pytest.raises(ValueError, match=message):

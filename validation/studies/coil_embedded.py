@@ -29,9 +29,11 @@ from typing import Any
 import numpy as np
 
 from fea.embedded import Reinforcement
+from fea.job import Job
 from fea.materials.library import get_material
 from fea.mesh_io import read_msh
-from fea.problem import Fixed, Pressure, Problem, Region, solve
+from fea.problem import Fixed, Pressure, Problem, Region
+from fea.solve import solve
 from geometry import mesh as gmesh
 from geometry import profile, solids
 from geometry.parameters import FAEParameters
@@ -131,10 +133,10 @@ def run_model(path: Path, embedded: bool, pressure_kpa: float, steps: int,
         region=region, materials=materials,
         constraints=[Fixed("base", (0, 1)), Fixed("axis", (0,))],
         loads=[Pressure("cavity_L1", pressure_kpa / 1000.0)],
-        reinforcements=reinforcements, steps=steps,
+        reinforcements=reinforcements,
     )
     t0 = time.perf_counter()
-    sol = solve(problem, progress=False)
+    sol = solve(problem, Job(steps=steps))
     wall = time.perf_counter() - t0
     rows = []
     for st in sol.steps:

@@ -22,9 +22,11 @@ from typing import Any
 import numpy as np
 
 from fea.embedded import Reinforcement
+from fea.job import Job
 from fea.materials.library import get_material
 from fea.mesh_io import read_msh
-from fea.problem import Fixed, Pressure, Problem, Region, solve
+from fea.problem import Fixed, Pressure, Problem, Region
+from fea.solve import solve
 from geometry import mesh as gmesh
 from geometry import solids
 from geometry.parameters import FAEParameters
@@ -69,9 +71,9 @@ def solve_case(region: Region, fae: FAEParameters, coil: bool, pressure_kpa: flo
     problem = Problem(region=region, materials={"*": get_material(SILICONE)},
                       constraints=[Fixed("base", (0, 1, 2))],
                       loads=[Pressure("cavity_L1", pressure_kpa / 1000.0)],
-                      reinforcements=rf, steps=steps)
+                      reinforcements=rf)
     t0 = time.perf_counter()
-    sol = solve(problem, progress=False)
+    sol = solve(problem, Job(steps=steps))
     wall = time.perf_counter() - t0
     out: dict[str, Any] = {
         "coil": coil, "converged": sol.converged, "message": sol.message, "dofs": sol.dofs,
