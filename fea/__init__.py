@@ -5,6 +5,7 @@ writes them; ``fea.mesh_io`` reads them). The physics is a :class:`Problem`, the
 controls a :class:`Job`, and :func:`solve` runs one on the other. Units: mm, N, MPa, s, rad.
 """
 
+from fea.embedded import Reinforcement
 from fea.job import Job
 from fea.pressure import enclosed_volume
 from fea.problem import (
@@ -27,6 +28,7 @@ __all__ = [
     "Pressure",
     "Problem",
     "Region",
+    "Reinforcement",
     "Rotation",
     "Solution",
     "StepResult",

@@ -29,6 +29,14 @@ s = E (lambda - 1) / lambda:
 The law is linear in the stretch: a ring's hoop stretch is linear in u_r, so its energy is
 exactly quadratic in axisymmetry (the Newton iterations see no wire nonlinearity there).
 
+The solver (``fea.system``) assembles the wire in mixed form (:meth:`EmbeddedTerms.mixed`):
+the wire stress sigma at each Gauss point is an unknown, with
+Pi = sum_q w (sigma (lambda - 1) - sigma^2 / (2 E)); eliminating sigma gives the law above. In
+displacement form, a Newton step that rotates a stiff wire leaves a stretch error quadratic in
+the rotation, which E = 200 GPa turns into forces that the line search rejects: a 3D tube
+with a steel ring needed 15 Newton iterations against 7 for the silicone alone. In mixed form
+it needed 6 (docs/coil.md).
+
 For small strain, a ring adds the radial stiffness 2 pi E A / R (N/mm, whole ring), i.e.
 E A / R^2 per unit length of circumference.
 """

@@ -95,3 +95,78 @@ def test_reinforcement_table_builds_the_core_wire():
     case = parse_case(_case({"group": "wire", "diameter_mm": 1.0, "youngs_modulus_mpa": 3e3}))
     with pytest.raises(ValueError, match=r"reinforcement\[0\]\.group = 'wire' is not allowed"):
         build_reinforcements(case.reinforcement, region)
+
+
+def _write_axisym_tube(path, a, b, s, rc, h) -> None:
+    """A tube section a < r < b, 0 < z < s (x = r, y = z) with the ring centre (rc, s/2) as a
+    point group ``coil`` that is not a mesh node."""
+    import gmsh
+
+    gmsh.initialize(readConfigFiles=False, interruptible=False)
+    try:
+        gmsh.option.setNumber("General.Terminal", 0)
+        geo = gmsh.model.geo
+        p = [geo.addPoint(x, y, 0, h) for x, y in ((a, 0), (b, 0), (b, s), (a, s))]
+        lines = [geo.addLine(p[i], p[(i + 1) % 4]) for i in range(4)]
+        surface = geo.addPlaneSurface([geo.addCurveLoop(lines)])
+        ring = geo.addPoint(rc, s / 2 + 0.1 * h, 0)
+        geo.synchronize()
+        gmsh.model.addPhysicalGroup(2, [surface], name="tube")
+        for name, line in (("z0", lines[0]), ("z1", lines[2]), ("inner", lines[3])):
+            gmsh.model.addPhysicalGroup(1, [line], name=name)
+        gmsh.model.addPhysicalGroup(0, [ring], name="coil")
+        gmsh.model.mesh.generate(2)
+        gmsh.model.mesh.setOrder(2)
+        gmsh.write(str(path))
+    finally:
+        gmsh.finalize()
+
+
+def test_case_file_with_reinforcement_runs_end_to_end(tmp_path, capsys):
+    """``pasoro fea run`` on an axisymmetric tube with a [[reinforcement]] ring: the cavity
+    volume's mean radius matches the composite Lame closed form (rings every s mm)."""
+    import json
+
+    from tests.fea.test_embedded import lame_ring_tube
+    from validation.cli import run
+
+    a, b, s, rc, E = 5.0, 10.0, 0.5, 7.5, 0.3
+    _write_axisym_tube(tmp_path / "tube.msh", a, b, s, rc, 0.5)
+    EA = 5.5 * s * 0.3
+    d = math.sqrt(4 * (EA / 1000.0) / math.pi)  # E_w = 1000 MPa
+    (tmp_path / "tube.toml").write_text(f"""
+[geometry]
+kind = "mesh"
+file = "tube.msh"
+analysis = "axisymmetric"
+[material]
+model = "linear_elastic"
+youngs_modulus_mpa = {E}
+poisson_ratio = 0.3
+[load]
+steps = 1
+[[load.cavity]]
+boundary = "inner"
+pressure_kpa = 0.03
+[[constraint]]
+boundary = "z0"
+components = ["z"]
+[[constraint]]
+boundary = "z1"
+components = ["z"]
+[[reinforcement]]
+group = "coil"
+diameter_mm = {d!r}
+youngs_modulus_mpa = 1000.0
+""")
+    code = run(["fea", "run", str(tmp_path / "tube.toml"), "--out", str(tmp_path / "o"),
+                "--json", "--no-progress"])
+    result = json.loads(capsys.readouterr().out)
+    assert code == 0, result["message"]
+    volume = result["steps"][-1]["cavity_volumes_mm3"]["inner"]
+    ua = math.sqrt(volume / (math.pi * s)) - a
+    p = 0.03e-3
+    free = lame_ring_tube(a, b, rc, E, 0.3, p, 0.0)
+    ref = lame_ring_tube(a, b, rc, E, 0.3, p, EA / (rc * rc * s))
+    assert ref < 0.7 * free
+    assert ua == pytest.approx(ref, rel=0.02)
