@@ -39,6 +39,8 @@ from geometry import profile, solids
 from geometry.parameters import FAEParameters
 
 SILICONE = "dragon-skin-10-medium"
+#: admissible pointwise J = det F (wider than fea.job's default, see run_model)
+DET_F_RANGE = (0.01, 100.0)
 
 
 def embedded_axisym_model(fae: FAEParameters):
@@ -136,7 +138,9 @@ def run_model(path: Path, embedded: bool, pressure_kpa: float, steps: int,
         reinforcements=reinforcements,
     )
     t0 = time.perf_counter()
-    sol = solve(problem, Job(steps=steps))
+    # the meshed wire's neighbours reach a pointwise J < 0.1 near 30 kPa (quadrature-point J
+    # of the mixed form; the element means stay ~1): admit it, for both models alike
+    sol = solve(problem, Job(steps=steps, det_f_range=DET_F_RANGE))
     wall = time.perf_counter() - t0
     rows = []
     for st in sol.steps:

@@ -37,8 +37,10 @@ CELLS_PER_TURN = 24
 
 
 def write_fau_without_wire(fae: FAEParameters, size_mm: float, thin_elements: int,
-                           path: Path) -> dict[str, Any]:
-    """The FAU's tetra10 mesh without the coil volume (same sizing rules as geometry's)."""
+                           path: Path, fold_size_mm: float | None = None) -> dict[str, Any]:
+    """The FAU's tetra10 mesh without the coil volume (same sizing rules as geometry's;
+    ``fold_size_mm``: the element size in the thin expansion zones instead of
+    wall / thin_elements, for a coarser mesh)."""
     import gmsh
 
     with solids.gmsh_session():
@@ -47,6 +49,8 @@ def write_fau_without_wire(fae: FAEParameters, size_mm: float, thin_elements: in
         built = solids._assemble("fau", {"silicone": [parts.envelope]},
                                  {f"L{k}": t for k, t in parts.air.items()}, 0.0, fae.height_mm)
         built = solids._annotate(built, fae.fau, parts.fold_zones, {}, {})
+        if fold_size_mm is not None:
+            built.thin_wall_mm = fold_size_mm * thin_elements
         gmesh.apply_mesh_size(built, size_mm, thin_elements, wire_elements=5)
         return gmesh.generate(built, 3, path).as_dict()
 
@@ -106,13 +110,16 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--thin-elements", type=int, default=1)
     ap.add_argument("--pressure-kpa", type=float, default=45.0)
     ap.add_argument("--steps", type=int, default=9)
+    ap.add_argument("--fold-size-mm", type=float, default=None,
+                    help="element size in the expansion zones (default: wall / thin elements)")
     ap.add_argument("--only", choices=("silicone", "coil"), default=None,
                     help="run one of the two cases")
     args = ap.parse_args(argv)
     fae = FAEParameters(layers=1)
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "fau_3d.msh"
-        report = write_fau_without_wire(fae, args.size_mm, args.thin_elements, path)
+        report = write_fau_without_wire(fae, args.size_mm, args.thin_elements, path,
+                                        args.fold_size_mm)
         region = read_msh(path, analysis="3d")
     region.lines = {"coil": helix_lines(fae)}
     res = {"mesh": {k: report[k] for k in ("nodes", "elements", "min_scaled_jacobian")}}
