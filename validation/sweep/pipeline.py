@@ -106,12 +106,12 @@ def point_metrics(solution: Any, elongation_at_kpa: list[float]) -> dict[str, An
 
 def solve_case(case_dict: dict[str, Any], base_dir: str, workdir: str | None) -> Any:
     """Mesh and solve a case dict (no pictures, no files but the mesh); the fea adapter."""
-    from fea.case import parse_case
+    from fea import solve
     from fea.run import build_job, build_problem
-    from fea.solve import solve
+    from validation.cli.fea import case_from_dict
     from validation.fea_run import case_region
 
-    case = parse_case(case_dict, base_dir=base_dir)
+    case = case_from_dict(case_dict, base_dir=base_dir)
     mesh_path = None
     if workdir is not None and case.geometry.kind != "mesh":
         Path(workdir).mkdir(parents=True, exist_ok=True)
