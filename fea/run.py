@@ -26,6 +26,7 @@ from typing import Any
 import numpy as np
 
 from fea.case import COMPONENTS, Case, build_materials
+from fea.case_reinforcement import build_reinforcements
 from fea.job import Job
 from fea.problem import (
     Fixed,
@@ -115,6 +116,7 @@ def build_problem(case: Case, region: Region) -> Problem:
         constraints=constraints,
         loads=loads,
         volume_control=_volume_control(case, region),
+        reinforcements=build_reinforcements(case.reinforcement, region),
         formulation=case.solver.formulation,
     )
 
