@@ -9,6 +9,9 @@
     size_mm = 3.0              # optional global element size (mm)
     thin_elements = 2          # optional elements through the fold membranes
     coil_segments_per_turn = 36
+    [part.fau]                 # optional: FAU parameters over the config (or the defaults)
+    fold_depth_mm = 1.2
+    [part.fae]                 # optional: FAE parameters, likewise
 
 :func:`resolve_part` turns such a case into one ``fea`` reads: it builds the FEA mesh with
 :func:`geometry.fea_mesh.build_fea_mesh` (or reuses the one in the cache directory whose
@@ -48,6 +51,10 @@ class PartSpec(BaseModel):
     )
     thin_elements: Annotated[int, Field(ge=1, le=6, strict=True)] = 2
     coil_segments_per_turn: Annotated[int, Field(ge=8, le=720, strict=True)] = 36
+    #: Geometry tables merged key by key over the ``config`` TOML's (or the defaults), so a
+    #: study can vary ``part.fau.fold_depth_mm``; validated by ``geometry.parameters``.
+    fau: dict[str, Any] | None = None
+    fae: dict[str, Any] | None = None
 
     @field_validator("analysis")
     @classmethod
@@ -64,17 +71,26 @@ def default_cache_dir() -> Path:
 
 
 def part_parameters(spec: PartSpec, base_dir: Path) -> RobotGeometryParameters:
-    """The geometry of a part: its ``config`` TOML (relative to ``base_dir``) or the defaults."""
-    if spec.config is None:
+    """The geometry of a part: its ``config`` TOML (relative to ``base_dir``) or the defaults,
+    with the ``fau``/``fae`` tables of ``[part]`` merged over them key by key."""
+    if spec.config is None and spec.fau is None and spec.fae is None:
         return DEFAULT_GEOMETRY
-    path = Path(spec.config)
-    if not path.is_absolute():
-        path = base_dir / path
-    data = files.read_toml("part.config", path)
+    data: dict[str, Any] = {}
+    if spec.config is not None:
+        path = Path(spec.config)
+        if not path.is_absolute():
+            path = base_dir / path
+        data = files.read_toml("part.config", path)
+    for section in ("fau", "fae"):
+        table = getattr(spec, section)
+        if table:
+            base = data.get(section, {})
+            data[section] = {**(base if isinstance(base, dict) else {}), **table}
     try:
         return parameters_from_dict(data)
     except ValueError as exc:
-        raise ValueError(f"part.config = {spec.config!r}: {exc}") from None
+        where = f"part.config = {spec.config!r}" if spec.config is not None else "part"
+        raise ValueError(f"{where}: {exc}") from None
 
 
 def _cached(msh: Path, digest: str) -> dict[str, Any] | None:

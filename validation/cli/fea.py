@@ -16,6 +16,7 @@ import argparse
 import math
 from pathlib import Path
 
+from validation.cli import calibrate as calibrate_cli
 from validation.edge import errors, files
 from validation.edge.progress import ProgressRenderer
 
@@ -94,6 +95,7 @@ def register(group: argparse._SubParsersAction, common: argparse.ArgumentParser)
     b.set_defaults(handler=_bench)
 
     _register_fit(group, common)
+    calibrate_cli.register(group, common)
 
 
 # -- fit-material ---------------------------------------------------------------------------
