@@ -25,6 +25,29 @@ CurveFunction = Callable[[dict[str, Any], str, str | None], tuple[list[float], l
                                                                    dict[str, Any]]]
 
 
+#: A calibration key, not a case key: a factor on the Yeoh C20 and C30 of the case's silicone
+#: (after any stiffness scale), i.e. how much the silicone hardens at large stretch.
+HARDENING_SCALE = "material.hardening_scale"
+
+
+def apply_params(case: dict[str, Any], params: dict[str, float]) -> dict[str, Any]:
+    """A copy of ``case`` with ``params`` set (:func:`validation.sweep.overrides.apply`, then
+    :data:`HARDENING_SCALE`, which writes the material out as explicit Yeoh coefficients)."""
+    out = overrides.apply(case, {k: v for k, v in params.items() if k != HARDENING_SCALE})
+    if HARDENING_SCALE in params:
+        factor = float(params[HARDENING_SCALE])
+        if not factor > 0:
+            raise ValueError(f"{HARDENING_SCALE} = {factor!r} is not allowed: must be > 0")
+        material = dict(out.get("material", {}))
+        if material.get("name") is not None:
+            material = overrides.scaled_material(material, 1.0)
+        for key in ("c20_mpa", "c30_mpa"):
+            if material.get(key) is not None:
+                material[key] = float(material[key]) * factor
+        out["material"] = material
+    return out
+
+
 class BudgetExhaustedError(Exception):
     """The evaluation budget is used up (the search stops with the best point so far)."""
 
@@ -135,7 +158,7 @@ class Evaluator:
             raise BudgetExhaustedError(f"{self.budget} evaluations used")
         start = time.perf_counter()
         try:
-            case = overrides.apply(self.base_case, params)
+            case = apply_params(self.base_case, params)
             pressures, values, info = self.curve(case, self.base_dir, self.cache_dir)
         except (ValueError, RuntimeError, ArithmeticError) as exc:
             pressures, values = [], []

@@ -13,9 +13,8 @@ from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
-from validation.calibrate.evaluate import Evaluation
+from validation.calibrate.evaluate import Evaluation, apply_params
 from validation.calibrate.target import Target
-from validation.sweep import overrides
 
 
 def _scalar(value: Any) -> str:
@@ -59,7 +58,7 @@ def calibrated_case(base_case: dict[str, Any], params: dict[str, float], base_di
     case, the geometry TOML tables (``[fau]`` every field, ``[fae]`` its layers)."""
     from validation.parts import PartSpec, part_parameters
 
-    case = overrides.apply(base_case, params)
+    case = apply_params(base_case, params)
     if "part" not in case:
         return case, None
     part = dict(case["part"])

@@ -59,6 +59,23 @@ def _target(value: str, case: dict[str, Any]):
         raise ValueError(f"--target {value}: {exc}") from None
 
 
+def _start(text: str, keys: list[str]) -> dict[str, float]:
+    """``--start KEY=VALUE,...``: a starting point for every fitted key."""
+    out: dict[str, float] = {}
+    for item in text.split(","):
+        key, sep, value = item.partition("=")
+        try:
+            out[key.strip()] = float(value) if sep else float("nan")
+        except ValueError:
+            out[key.strip()] = float("nan")
+        if not math.isfinite(out[key.strip()]):
+            raise ValueError(f"--start item {item!r} is not allowed: KEY=NUMBER")
+    if sorted(out) != sorted(keys):
+        raise ValueError(f"--start keys {sorted(out)} are not allowed: give each --params key "
+                         f"once ({', '.join(keys)})")
+    return out
+
+
 def _calibrate(args: argparse.Namespace) -> dict[str, Any]:
     from validation.calibrate.evaluate import Evaluator
     from validation.calibrate.fit import METHODS, calibrate
@@ -78,6 +95,7 @@ def _calibrate(args: argparse.Namespace) -> dict[str, Any]:
         raise ValueError(f"--seed-points = {args.seed_points} is not allowed: integer in [0, 64]")
     if not 1 <= args.max_evals <= 1000:
         raise ValueError(f"--max-evals = {args.max_evals} is not allowed: integer in [1, 1000]")
+    start = _start(args.start, [p.key for p in free]) if args.start else None
     target = _target(args.target, case)
     base_dir = str(case_path.parent)
     from validation.calibrate.evaluate import parse_case
@@ -93,7 +111,7 @@ def _calibrate(args: argparse.Namespace) -> dict[str, Any]:
         evaluator = Evaluator(case, base_dir, target, log_path=log,
                               cache_dir=args.cache_dir, budget=args.max_evals, progress=progress)
         result = calibrate(evaluator, free, seed_points=args.seed_points, method=args.method,
-                           seed=args.seed)
+                           seed=args.seed, start=start)
     best = result.best
     summary: dict[str, Any] = {
         "case": str(case_path), "target": target.name, "params": keys, "method": args.method,
@@ -149,13 +167,16 @@ def register(group: argparse._SubParsersAction, common: argparse.ArgumentParser)
                    help="'paper' (the paper's law, zero offset; /3 for an FAU) or a CSV of "
                         "pressure_kpa,elongation_mm rows")
     p.add_argument("--params", required=True, metavar="KEY[,KEY...]",
-                   help="fitted keys: material.stiffness_scale, part.fau.fold_depth_mm, "
+                   help="fitted keys: material.stiffness_scale, material.hardening_scale, "
+                        "part.fau.fold_depth_mm, "
                         "part.fau.expansion_wall_thickness_mm, part.fau.expansion_zone_height_mm")
     p.add_argument("--out", required=True, metavar="DIR", help="output folder (created)")
     p.add_argument("--method", default="least_squares",
                    help="least_squares (default) | nelder-mead | powell")
     p.add_argument("--seed-points", type=int, default=4, metavar="N",
                    help="Latin-hypercube seed points besides the default (default 4)")
+    p.add_argument("--start", metavar="KEY=VALUE[,...]",
+                   help="a starting point (every --params key), evaluated as a seed")
     p.add_argument("--seed", type=int, default=0, help="Latin hypercube seed (default 0)")
     p.add_argument("--max-evals", type=int, default=30, metavar="N",
                    help="most FEA evaluations (default 30); the best so far is kept")
