@@ -11,7 +11,7 @@ import pytest
 
 from fea import closed_form
 from validation import cli
-from validation.calibrate.evaluate import Evaluator, parse_case
+from validation.calibrate.evaluate import Evaluator, plain_parse_case
 from validation.calibrate.fit import calibrate
 from validation.calibrate.objective import score
 from validation.calibrate.output import calibrated_case, dumps_toml
@@ -85,7 +85,7 @@ def _inner_displacement_curve(case, base_dir, cache_dir):
     from fea.run import build_job, build_problem
     from validation.fea_run import case_region
 
-    parsed = parse_case(case, base_dir)
+    parsed = plain_parse_case(case, base_dir)
     solution = solve(build_problem(parsed, case_region(parsed)), build_job(parsed, None))
     v0 = math.pi * 5.0**2 / 4
     p = [st.pressures_mpa["inner"] * 1000 for st in solution.steps]
@@ -210,3 +210,37 @@ def test_bad_target_csv_exits_2_naming_the_flag_and_row(case_file, tmp_path, cap
                        "--no-progress"], capsys)
     assert code == 2
     assert "--target" in text and "row 3" in text
+
+
+# ------------------------------------------------------------ hardening and the loop
+
+
+def test_hardening_scale_multiplies_c20_only():
+    from fea.materials.library import get_material
+    from validation.calibrate.evaluate import apply_params
+
+    base = {"material": {"name": "dragon-skin-10-medium", "incompressible": True}}
+    out = apply_params(base, {"material.stiffness_scale": 2.0, "material.hardening_scale": 5.0})
+    ds10 = get_material("dragon-skin-10-medium")
+    assert out["material"]["c10_mpa"] == pytest.approx(2 * ds10.c10_mpa)
+    assert out["material"]["c20_mpa"] == pytest.approx(10 * ds10.c20_mpa)
+    assert base["material"] == {"name": "dragon-skin-10-medium", "incompressible": True}
+    with pytest.raises(ValueError, match="must be > 0"):
+        apply_params(base, {"material.hardening_scale": 0.0})
+
+
+def test_loop_law_fitted_to_the_paper_law_reproduces_its_angles():
+    from validation.calibrate.loop import compare, fea_law, load_cases
+
+    p = np.arange(5.0, 46.0, 5.0)
+    fit = fea_law(p, -0.0161 * p**2 + 2.1458 * p)  # samples of the law itself: a round trip
+    np.testing.assert_allclose(fit.law.coefficients_mm, [0.0, 2.1458, -0.0161], atol=1e-9)
+    rows = compare(fit)
+    assert len(rows) == len(load_cases()) == 20
+    for row in rows:
+        assert row.alpha_fea_law_deg == pytest.approx(row.alpha_paper_deg, abs=1e-9)
+    # the closed-form model bends equally for one group and for two groups at one pressure
+    one = {r.pressures_kpa[0]: r.alpha_paper_deg for r in rows if r.case.startswith("one")}
+    two = {r.pressures_kpa[0]: r.alpha_paper_deg for r in rows if r.case.startswith("two")}
+    for pressure, alpha in one.items():
+        assert two[pressure] == pytest.approx(alpha, rel=1e-9)

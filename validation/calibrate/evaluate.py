@@ -7,6 +7,7 @@ still scores (its converged steps, continued as :mod:`.objective` says, or dL = 
 
 from __future__ import annotations
 
+import functools
 import json
 import math
 import time
@@ -93,20 +94,21 @@ def elongation_curve(solution: Any) -> tuple[list[float], list[float], str]:
     return pressures, values, source
 
 
-#: Tag values of the case file's discriminated ``[[constraint]]`` union (as ``pasoro fea run``).
-CASE_TAGS = ("fixed", "rotation")
+#: ``parse(case_dict, base_dir) -> fea.case.Case`` (the edge passes the CLI's, which turns
+#: errors into one line naming the key).
+CaseParser = Callable[[dict[str, Any], str], Any]
 
 
-def parse_case(case: dict[str, Any], base_dir: str) -> Any:
-    """A case dict as ``fea.case.Case`` (``ValueError`` with one line naming the key)."""
-    from fea.case import parse_case as _parse
-    from validation.edge import errors
+def plain_parse_case(case: dict[str, Any], base_dir: str) -> Any:
+    """``fea.case.parse_case`` (the default parser)."""
+    from fea.case import parse_case
 
-    return errors.call(_parse, case, base_dir=base_dir, tags=CASE_TAGS, short=True)
+    return parse_case(case, base_dir=base_dir)
 
 
-def fea_curve(case: dict[str, Any], base_dir: str,
-              cache_dir: str | None) -> tuple[list[float], list[float], dict[str, Any]]:
+def fea_curve(case: dict[str, Any], base_dir: str, cache_dir: str | None,
+              parse: CaseParser = plain_parse_case,
+              ) -> tuple[list[float], list[float], dict[str, Any]]:
     """Mesh (a ``[part]`` through :func:`validation.parts.resolve_part`) and solve a case."""
     from fea import solve
     from fea.run import build_job, build_problem
@@ -114,7 +116,7 @@ def fea_curve(case: dict[str, Any], base_dir: str,
     from validation.parts import resolve_part
 
     resolved, mesh = resolve_part(case, base_dir, cache_dir)
-    parsed = parse_case(resolved, base_dir)
+    parsed = parse(resolved, base_dir)
     solution = solve(build_problem(parsed, case_region(parsed)), build_job(parsed, None))
     pressures, values, source = elongation_curve(solution)
     info = {"converged": bool(solution.converged), "message": solution.message,
@@ -135,17 +137,19 @@ class Evaluator:
         log_path: the JSON-lines log (appended to; None: no log).
         cache_dir: the mesh cache (None: :func:`validation.parts.default_cache_dir`).
         budget: most FEA evaluations (memo hits are free).
-        curve: the curve function (default :func:`fea_curve`; tests pass cheaper ones).
+        curve: the curve function (default :func:`fea_curve` with ``parse``; tests pass
+            cheaper ones).
+        parse: the case parser of :func:`fea_curve`.
         progress: ``progress(stage, done, total, info)`` after each evaluation.
     """
 
     def __init__(self, base_case: dict[str, Any], base_dir: str, target: Target,
                  log_path: Path | None = None, cache_dir: str | None = None,
                  budget: int = 40, curve: CurveFunction | None = None,
-                 progress: Progress | None = None) -> None:
+                 progress: Progress | None = None, parse: CaseParser = plain_parse_case) -> None:
         self.base_case, self.base_dir, self.target = base_case, base_dir, target
         self.log_path, self.cache_dir, self.budget = log_path, cache_dir, budget
-        self.curve = curve or fea_curve
+        self.curve = curve or functools.partial(fea_curve, parse=parse)
         self.progress = progress
         self.evaluations: list[Evaluation] = []
         self._memo: dict[tuple, Evaluation] = {}

@@ -14,6 +14,7 @@ import argparse
 import csv
 import io
 import math
+from collections.abc import Callable
 from dataclasses import asdict
 from typing import Any
 
@@ -98,8 +99,9 @@ def _calibrate(args: argparse.Namespace) -> dict[str, Any]:
     start = _start(args.start, [p.key for p in free]) if args.start else None
     target = _target(args.target, case)
     base_dir = str(case_path.parent)
-    from validation.calibrate.evaluate import parse_case
     from validation.parts import resolve_part
+
+    parse_case = args.parse_case
 
     # the whole case (and its [part] mesh, then cached) is checked before any solve
     resolved, _ = resolve_part(case, base_dir, args.cache_dir)
@@ -109,7 +111,8 @@ def _calibrate(args: argparse.Namespace) -> dict[str, Any]:
     log.write_text("", encoding="utf-8")
     with ProgressRenderer(enabled=not args.no_progress) as progress:
         evaluator = Evaluator(case, base_dir, target, log_path=log,
-                              cache_dir=args.cache_dir, budget=args.max_evals, progress=progress)
+                              cache_dir=args.cache_dir, budget=args.max_evals, progress=progress,
+                              parse=parse_case)
         result = calibrate(evaluator, free, seed_points=args.seed_points, method=args.method,
                            seed=args.seed, start=start)
     best = result.best
@@ -154,8 +157,10 @@ def _calibrate(args: argparse.Namespace) -> dict[str, Any]:
     return summary
 
 
-def register(group: argparse._SubParsersAction, common: argparse.ArgumentParser) -> None:
-    """Add ``pasoro fea calibrate`` to the ``fea`` group."""
+def register(group: argparse._SubParsersAction, common: argparse.ArgumentParser,
+             parse_case: Callable[[dict, str], Any]) -> None:
+    """Add ``pasoro fea calibrate`` to the ``fea`` group; ``parse_case(dict, base_dir)`` is
+    the group's case parser (passed in, so this module needs no import of the fea edge)."""
     p = group.add_parser(
         "calibrate", parents=[common],
         help="fit geometry/material parameters so the FEA dL(P) matches a target curve",
@@ -182,4 +187,4 @@ def register(group: argparse._SubParsersAction, common: argparse.ArgumentParser)
                    help="most FEA evaluations (default 30); the best so far is kept")
     p.add_argument("--cache-dir", metavar="DIR", help="mesh cache (default ~/.cache/pasoro/meshes)")
     p.add_argument("--no-progress", action="store_true", help="no progress on stderr")
-    p.set_defaults(handler=_calibrate)
+    p.set_defaults(handler=_calibrate, parse_case=parse_case)

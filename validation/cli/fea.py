@@ -35,8 +35,14 @@ def case_from_dict(data: dict, base_dir: str | Path = "."):
 
 
 def load_case(path: str | Path):
-    """Read and validate a case file: ``ValueError`` naming the file or the key."""
-    return case_from_dict(files.read_toml("CASE", path), base_dir=Path(path).parent)
+    """Read and validate a case file: ``ValueError`` naming the file or the key. A ``[part]``
+    table is meshed first (``validation.parts.resolve_part``, cached by input hash)."""
+    data = files.read_toml("CASE", path)
+    if "part" in data:
+        from validation.parts import resolve_part
+
+        data, _ = resolve_part(data, Path(path).parent)
+    return case_from_dict(data, base_dir=Path(path).parent)
 
 
 def _run(args: argparse.Namespace) -> dict:
@@ -95,7 +101,7 @@ def register(group: argparse._SubParsersAction, common: argparse.ArgumentParser)
     b.set_defaults(handler=_bench)
 
     _register_fit(group, common)
-    calibrate_cli.register(group, common)
+    calibrate_cli.register(group, common, case_from_dict)
 
 
 # -- fit-material ---------------------------------------------------------------------------
