@@ -96,9 +96,9 @@ class FAUParameters:
     plate_thickness_mm: float = 2.5
     side_wall_thickness_mm: float = 6.0
     expansion_zone_height_mm: float = 5.0
-    expansion_wall_thickness_mm: float = 1.1
+    expansion_wall_thickness_mm: float = 1.07
     fold_count: int = 2
-    fold_depth_mm: float = 0.98
+    fold_depth_mm: float = 0.94
     wire_diameter_mm: float = 1.0
     coil_diameter_mm: float = 26.5
     coil_pitch_mm: float = 2.0

@@ -31,8 +31,8 @@ def test_defaults_match_model_parameters():
 def test_derived_sizes_of_defaults():
     fau = FAUParameters()
     # membrane width t / cos(phi), phi = atan(depth / half pitch)
-    phi = math.atan(1.5 / 1.25)
-    assert fau.fold_wall_width_mm == pytest.approx(1.2 / math.cos(phi))
+    phi = math.atan(0.94 / 1.25)  # the calibrated defaults (docs/calibration.md)
+    assert fau.fold_wall_width_mm == pytest.approx(1.07 / math.cos(phi))
     assert fau.coil_turns == pytest.approx((17.5 - 7.5 - 2 * 1.5) / 2.0)
     fae = FAEParameters()
     assert fae.channel_angles_deg == (0.0, 180.0)
@@ -190,12 +190,12 @@ def test_parameters_are_immutable():
 def test_model_diameter_is_the_outer_not_the_pressurized_diameter():
     # The paper's statics use pi P D^2 / 4 with "the FAE's diameter" D; the model takes
     # D = 30 mm = the outer diameter. The plates of this FAU are pushed apart only over the
-    # cavity floor, 2 (R - membrane width) = 26.25 mm: the model's pressure force is
-    # (30 / 26.25)^2 = 1.31 times larger. Kept as a documented inconsistency (the paper does
+    # cavity floor, 2 (R - membrane width) = 27.32 mm (calibrated defaults): the model's
+    # pressure force is (30 / 27.32)^2 = 1.21 times larger. Kept as a documented inconsistency (the paper does
     # not say which diameter it means).
     fau, robot = FAUParameters(), RobotParameters()
     assert robot.fae_diameter_mm == fau.outer_diameter_mm
-    assert fau.pressurized_diameter_mm == pytest.approx(2 * (15.0 - 1.2 / math.cos(
-        math.atan(1.5 / 1.25))))
+    assert fau.pressurized_diameter_mm == pytest.approx(2 * (15.0 - 1.07 / math.cos(
+        math.atan(0.94 / 1.25))))
     assert (robot.fae_diameter_mm / fau.pressurized_diameter_mm) ** 2 == pytest.approx(
-        1.306, abs=1e-3)
+        1.206, abs=1e-3)

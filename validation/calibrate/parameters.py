@@ -39,8 +39,8 @@ class FreeParameter:
 FREE_PARAMETERS: dict[str, FreeParameter] = {
     p.key: p
     for p in (
-        FreeParameter("material.stiffness_scale", 0.5, 8.0, log=True),
-        FreeParameter("material.hardening_scale", 1.0, 40.0, log=True),
+        FreeParameter("material.stiffness_scale", 0.25, 8.0, log=True),
+        FreeParameter("material.hardening_scale", 0.25, 40.0, log=True),
         FreeParameter("part.fau.expansion_wall_thickness_mm", 1.0, 2.4),
         FreeParameter("part.fau.fold_depth_mm", 0.5, 2.5),
         FreeParameter("part.fau.expansion_zone_height_mm", 3.0, 7.0),
