@@ -147,8 +147,9 @@ def _calibrate(args: argparse.Namespace) -> dict[str, Any]:
                       for p, t, r in zip(target.pressures_kpa, target.elongation_mm,
                                          best.residuals_mm, strict=True)],
         })
+    short = ", ".join(k.rsplit(".", 1)[-1] for k in keys)
     summary["png"] = str(plot_curves(target, result.default, best, out / "calibration.png",
-                                     f"{case_path.name}: {', '.join(keys)}"))
+                                     f"{case_path.name}: {short}"))
     import json
 
     (out / "calibration.json").write_text(
