@@ -32,7 +32,8 @@ from typing import Annotated, Any, Literal
 from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, field_validator
 
 from geometry import fea_mesh
-from geometry.parameters import DEFAULT_GEOMETRY, RobotGeometryParameters, parameters_from_dict
+from geometry.parameters import DEFAULT_GEOMETRY, RobotGeometryParameters
+from geometry.spec import GeometrySpec
 from validation.edge import errors, files
 
 Progress = Callable[..., None]
@@ -87,7 +88,7 @@ def part_parameters(spec: PartSpec, base_dir: Path) -> RobotGeometryParameters:
             base = data.get(section, {})
             data[section] = {**(base if isinstance(base, dict) else {}), **table}
     try:
-        return parameters_from_dict(data)
+        return errors.validate(GeometrySpec, data).parameters()
     except ValueError as exc:
         where = f"part.config = {spec.config!r}" if spec.config is not None else "part"
         raise ValueError(f"{where}: {exc}") from None
