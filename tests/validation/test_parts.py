@@ -42,7 +42,8 @@ def test_part_and_geometry_are_exclusive(tmp_path):
 
 def test_bad_geometry_config_names_the_file_and_key(tmp_path):
     (tmp_path / "g.toml").write_text("[fau]\nheight = 3\n")
-    with pytest.raises(ValueError, match=r"^part\.config = 'g\.toml': unknown key 'fau\.height'"):
+    expected = r"^part\.config = 'g\.toml': fau\.height = 3 is not allowed: unknown key"
+    with pytest.raises(ValueError, match=expected):
         parts.resolve_part(_case(config="g.toml"), tmp_path, tmp_path / "cache")
 
 
