@@ -244,3 +244,18 @@ def test_loop_law_fitted_to_the_paper_law_reproduces_its_angles():
     two = {r.pressures_kpa[0]: r.alpha_paper_deg for r in rows if r.case.startswith("two")}
     for pressure, alpha in one.items():
         assert two[pressure] == pytest.approx(alpha, rel=1e-9)
+
+
+def test_fea_run_meshes_a_part_case(tmp_path, monkeypatch):
+    # `pasoro fea run` reads a [part] case: the mesh is built (into the cache) and the case
+    # comes back as a mesh case whose groups the shipped case's boundaries name
+    from pathlib import Path
+
+    from validation.cli.fea import load_case
+
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
+    shipped = Path(__file__).resolve().parents[2] / "validation" / "cases" / "fau_axisym.toml"
+    case = load_case(shipped)
+    assert case.geometry.kind == "mesh"
+    assert Path(case.mesh_file).is_file()
+    assert str(tmp_path / "cache") in str(case.mesh_file)
