@@ -122,7 +122,8 @@ _MOLD_FLAGS = (
 
 
 def register(group: argparse._SubParsersAction, common: argparse.ArgumentParser) -> None:
-    """Add ``build``, ``mold`` and ``bench`` to ``group`` (each with ``parents=[common]``)."""
+    """Add ``build``, ``mold``, ``bench`` and ``fea-mesh`` (:mod:`validation.cli.geometry_fea`)
+    to ``group`` (each with ``parents=[common]``)."""
     p = group.add_parser(
         "build",
         parents=[common],
