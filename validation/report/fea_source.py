@@ -1,0 +1,346 @@
+"""FEA results for the report: the shipped cases run through ``fea``'s run API, cached.
+
+Each case's result lives in ``<cache>/<case>-<key>/`` where ``key`` is a sha256 of the case
+file, the mesh file it names (if any) and the versions of pasoro and scikit-fem: a second
+report reuses every result whose inputs did not change. A result counts only when its
+``report-cache.json`` marker exists, written after the run finished, so a killed run is
+redone rather than half-read.
+
+Until ``validation/cases/fae_axisym.toml`` ships, the axisymmetric FAE comes from a case
+made here (:func:`builtin_fae_axisym`): geometry's default FAE (r, z) mesh, Dragon Skin 10
+silicone with a steel coil, all cavities 0 -> 45 kPa, base fixed. Its top is free, so its
+elongation is the area-weighted mean axial displacement of ``top`` (:func:`top_mean_uz`).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import inspect
+import json
+import shutil
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+#: Where the shipped case files live (branch ``rigid``, issue 10).
+CASES_DIR = Path(__file__).resolve().parents[1] / "cases"
+#: The cases the report reads, in run order; the first is the quick one.
+CASE_NAMES = ("fae_axisym", "robot_one_group", "robot_two_groups", "robot_hold_sweep",
+              "robot_blocked_force", "fae_3d")
+MARKER = "report-cache.json"
+
+BUILTIN_FAE_AXISYM = """\
+# Made by pasoro report (validation/report/fea_source.py) until validation/cases ships one.
+[geometry]
+kind = "mesh"
+file = "fae_axisym.msh"
+analysis = "axisymmetric"
+[material]
+name = "dragon-skin-10-medium"
+[material.subdomain.coil]
+name = "steel"
+[load]
+steps = 9
+{cavities}
+[[constraint]]
+boundary = "base"
+[[constraint]]
+boundary = "axis"
+components = ["r"]
+[output]
+png = false
+"""
+
+
+@dataclass
+class CaseInput:
+    """A case to run: its name, file, and the text its cache key is made of."""
+
+    name: str
+    path: Path
+    origin: str  # "shipped" or "built-in"
+    key_material: bytes = b""
+
+
+@dataclass
+class FeaResult:
+    """One case's result. ``status``: ran, cached, skipped, missing or failed."""
+
+    name: str
+    status: str
+    reason: str = ""
+    case_path: str | None = None
+    case_sha256: str | None = None
+    out_dir: Path | None = None
+    summary: dict[str, Any] = field(default_factory=dict)
+    wall_s: float = 0.0
+    origin: str = ""
+
+    @property
+    def available(self) -> bool:
+        return self.status in ("ran", "cached") and bool(self.summary)
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"name": self.name, "status": self.status, "reason": self.reason,
+                "case": self.case_path, "case_sha256": self.case_sha256,
+                "result_dir": None if self.out_dir is None else str(self.out_dir),
+                "converged": self.summary.get("converged"), "dofs": self.summary.get("dofs"),
+                "wall_s": self.wall_s, "origin": self.origin}
+
+
+def sha256_file(path: Path) -> str:
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def versions_key() -> str:
+    """The package versions a cached result depends on."""
+    from importlib import metadata
+
+    parts = []
+    for dist in ("pasoro", "scikit-fem"):
+        try:
+            parts.append(f"{dist}={metadata.version(dist)}")
+        except metadata.PackageNotFoundError:
+            parts.append(f"{dist}=?")
+    return ";".join(parts)
+
+
+def cache_key(case: CaseInput) -> str:
+    """sha256 over the case file, the mesh file it names, extra key material and versions."""
+    h = hashlib.sha256()
+    data = case.path.read_bytes()
+    h.update(data)
+    mesh = _mesh_file(case.path)
+    if mesh is not None and mesh.is_file():
+        h.update(mesh.read_bytes())
+    h.update(case.key_material)
+    h.update(versions_key().encode())
+    return h.hexdigest()
+
+
+def _mesh_file(case_path: Path) -> Path | None:
+    from validation.edge.files import read_toml
+
+    try:
+        data = read_toml("CASE", case_path)
+    except ValueError:
+        return None
+    name = data.get("geometry", {}).get("file")
+    return None if not isinstance(name, str) else (case_path.parent / name)
+
+
+def shipped_case(name: str, cases_dir: Path = CASES_DIR) -> CaseInput | None:
+    path = cases_dir / f"{name}.toml"
+    return CaseInput(name, path, "shipped") if path.is_file() else None
+
+
+def builtin_fae_axisym(work: Path, size_mm: float = 2.5, max_kpa: float = 45.0) -> CaseInput:
+    """The axisymmetric FAE case made from today's geometry and fea APIs (see module doc)."""
+    from geometry import mesh, solids
+    from geometry.parameters import DEFAULT_GEOMETRY
+
+    fae = DEFAULT_GEOMETRY.fae
+    cavities = "\n".join(
+        f'[[load.cavity]]\nboundary = "cavity_L{j}"\npressure_kpa = {max_kpa}'
+        for j in range(1, fae.layers + 1))
+    text = BUILTIN_FAE_AXISYM.format(cavities=cavities)
+    key = f"{fae!r};size={size_mm}".encode()
+    folder = work / "inputs" / "fae_axisym-builtin"
+    folder.mkdir(parents=True, exist_ok=True)
+    case_path = folder / "fae_axisym.toml"
+    stamp = folder / "inputs.key"
+    mesh_path = folder / "fae_axisym.msh"
+    if not (stamp.is_file() and stamp.read_bytes() == key and mesh_path.is_file()):
+        with solids.gmsh_session():
+            built = mesh.build_axisymmetric_model(fae)
+            mesh.apply_mesh_size(built, size_mm, 2, dim=2)
+            mesh.generate(built, 2, mesh_path)
+        stamp.write_bytes(key)
+    case_path.write_text(text)
+    # the key is the case text and the geometry, not the mesh bytes (gmsh's files carry no
+    # guarantee of byte-identity between runs)
+    return CaseInput("fae_axisym", case_path, "built-in", key_material=key)
+
+
+def _call_run_case(case_path: Path, out_dir: Path, progress: Callable | None) -> dict:
+    """``fea.run.run_case`` with a progress callback where it takes one (else quiet)."""
+    from fea.case import load_case
+    from fea.run import run_case
+
+    case = load_case(case_path)
+    params = inspect.signature(run_case).parameters
+    kwargs: dict[str, Any] = {"case_path": str(case_path)}
+    if "progress" in params:
+        takes_bool = isinstance(params["progress"].default, bool)
+        kwargs["progress"] = False if takes_bool or progress is None else progress
+    return run_case(case, out_dir, **kwargs)
+
+
+def load_cached(case: CaseInput, cache_dir: Path) -> tuple[Path, dict | None]:
+    key = cache_key(case)
+    folder = cache_dir / f"{case.name}-{key[:16]}"
+    marker = folder / MARKER
+    if marker.is_file():
+        try:
+            return folder, json.loads(marker.read_text())
+        except (OSError, json.JSONDecodeError):
+            return folder, None
+    return folder, None
+
+
+def run_or_load(case: CaseInput, cache_dir: Path, progress: Callable | None = None,
+                run: bool = True) -> FeaResult:
+    """The case's cached result, or (``run``) a fresh run stored in the cache."""
+    sha = sha256_file(case.path)
+    folder, cached = load_cached(case, cache_dir)
+    base = FeaResult(case.name, "missing", case_path=str(case.path), case_sha256=sha,
+                     out_dir=folder, origin=case.origin)
+    if cached is not None:
+        base.status, base.summary = "cached", cached.get("summary", {})
+        base.wall_s = float(cached.get("wall_s", 0.0))
+        return base
+    if not run:
+        base.status, base.reason = "skipped", "no cached result (--quick runs only fae_axisym)"
+        return base
+    if folder.exists():
+        shutil.rmtree(folder)  # an unfinished earlier run
+    folder.mkdir(parents=True)
+    start = time.perf_counter()
+    try:
+        summary = _call_run_case(case.path, folder, progress)
+    except (ValueError, RuntimeError, OSError) as exc:
+        base.status, base.reason = "failed", f"{type(exc).__name__}: {exc}"
+        return base
+    wall = time.perf_counter() - start
+    if not summary.get("converged", False):
+        base.status = "failed"
+        base.reason = f"did not converge: {summary.get('message', '?')}"
+        base.summary = summary  # the converged steps are still worth plotting
+        return base
+    (folder / MARKER).write_text(json.dumps(
+        {"case": str(case.path), "case_sha256": sha, "versions": versions_key(),
+         "wall_s": wall, "summary": _jsonable(summary)}, default=str))
+    base.status, base.summary, base.wall_s = "ran", summary, wall
+    return base
+
+
+def _jsonable(value: Any) -> Any:
+    return json.loads(json.dumps(value, default=lambda v: v.tolist()
+                                 if hasattr(v, "tolist") else str(v)))
+
+
+# -- extraction ----------------------------------------------------------------------------
+
+
+def step_pressure_kpa(step: dict, prefix: str = "cavity") -> float:
+    """The largest cavity pressure of a step (kPa); ``pressure_kpa`` is a float or a table."""
+    p = step.get("pressure_kpa")
+    if isinstance(p, dict):
+        values = [float(v) for k, v in p.items() if str(k).startswith(prefix)]
+        return max(values) if values else float("nan")
+    return float(p) if p is not None else float("nan")
+
+
+def top_mean_uz(vtu_path: Path) -> float:
+    """Area-weighted mean axial displacement (mm) of the flat top of an (r, z) VTU.
+
+    The top is the set of points at the largest z of the undeformed section; the weight is
+    the ring's area ``2 pi r dr`` (trapezoidal over the nodes, mid-edge nodes included).
+    """
+    import meshio
+
+    m = meshio.read(str(vtu_path))
+    x, u = m.points, m.point_data["displacement_mm"]
+    top = np.abs(x[:, 1] - x[:, 1].max()) < 1e-9
+    order = np.argsort(x[top, 0])
+    r, uz = x[top, 0][order], u[top, 1][order]
+    return float(np.trapezoid(uz * r, r) / np.trapezoid(r, r))
+
+
+def fae_elongation(result: FeaResult) -> tuple[np.ndarray, np.ndarray, str]:
+    """(pressure kPa, dL mm, how dL was measured) of an FAE result, starting at (0, 0)."""
+    steps = result.summary.get("steps", [])
+    if not steps:
+        raise ValueError("the result has no converged steps")
+    if all("elongation_mm" in s for s in steps):
+        p = [step_pressure_kpa(s) for s in steps]
+        dl = [float(s["elongation_mm"]) for s in steps]
+        how = str(result.summary.get("elongation_source", "elongation_mm of the case output"))
+    else:
+        if result.out_dir is None:
+            raise ValueError("no result folder to read the VTU files from")
+        vtus = sorted(result.out_dir.glob("step_*.vtu"))
+        if len(vtus) != len(steps):
+            raise ValueError(f"{len(vtus)} VTU files for {len(steps)} steps")
+        if result.summary.get("analysis") != "axisymmetric":
+            raise ValueError("no elongation_mm in the output and not an (r, z) model")
+        p = [step_pressure_kpa(s) for s in steps]
+        dl = [top_mean_uz(v) for v in vtus]
+        how = "area-weighted mean axial displacement of the free top (no rigid top)"
+    return np.r_[0.0, p], np.r_[0.0, dl], how
+
+
+def _rigid(step: dict, name: str = "platform_moving") -> dict | None:
+    for key in ("rigid_bodies", "rigid", "bodies"):
+        bodies = step.get(key)
+        if isinstance(bodies, dict) and isinstance(bodies.get(name), dict):
+            return bodies[name]
+        if isinstance(bodies, list):
+            for b in bodies:
+                if isinstance(b, dict) and b.get("name") == name:
+                    return b
+    return None
+
+
+def group_pressures_kpa(step: dict) -> np.ndarray:
+    """Group 1-3 pressures (kPa) of a robot step: the largest of ``cavity_E{i}_*``."""
+    p = step.get("pressure_kpa")
+    out = np.zeros(3)
+    if isinstance(p, dict):
+        for k, v in p.items():
+            for g in (1, 2, 3):
+                if str(k).startswith(f"cavity_E{g}"):
+                    out[g - 1] = max(out[g - 1], float(v))
+    return out
+
+
+def robot_attitudes(result: FeaResult) -> dict[str, np.ndarray]:
+    """Per step: group pressures (kPa), platform alpha and theta (deg) of ``platform_moving``."""
+    rows = []
+    for s in result.summary.get("steps", []):
+        body = _rigid(s)
+        if body is None:
+            raise ValueError("the steps carry no pose of rigid body 'platform_moving'")
+        alpha = body.get("alpha_deg")
+        theta = body.get("theta_deg")
+        if alpha is None:
+            raise ValueError("the platform_moving pose has no alpha_deg")
+        rows.append([*group_pressures_kpa(s), float(alpha),
+                     float("nan") if theta is None else float(theta)])
+    if not rows:
+        raise ValueError("the result has no converged steps")
+    a = np.array(rows)
+    return {"pressures_kpa": a[:, :3], "alpha_deg": a[:, 3], "theta_deg": a[:, 4]}
+
+
+def robot_reactions(result: FeaResult) -> dict[str, np.ndarray]:
+    """Per step: group pressures (kPa) and the platform's normal reaction force (N)."""
+    rows = []
+    for s in result.summary.get("steps", []):
+        body = _rigid(s)
+        if body is None:
+            raise ValueError("the steps carry no reaction of rigid body 'platform_moving'")
+        force = body.get("reaction_force_n", body.get("force_n"))
+        if force is None:
+            raise ValueError("the platform_moving entry has no reaction_force_n")
+        f = np.atleast_1d(np.asarray(force, dtype=float))
+        rows.append([*group_pressures_kpa(s), float(np.linalg.norm(f)),
+                     float(body.get("alpha_deg", float("nan")))])
+    if not rows:
+        raise ValueError("the result has no converged steps")
+    a = np.array(rows)
+    return {"pressures_kpa": a[:, :3], "force_n": a[:, 3], "alpha_deg": a[:, 4]}

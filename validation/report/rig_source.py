@@ -1,0 +1,223 @@
+"""Rig runs for the report: read from a run database, or made on the simulator.
+
+A run database is read through ``hardware.recorder.RunDatabase`` without marking stale runs
+(the report never writes to it). Every ``point_done`` event holds the means of the settled
+window of one plan point (pressures in kPa, alpha and theta in degrees, forces in N); the
+protocol and its parameters name what was swept.
+
+Without a database the report runs a short protocol on the simulator
+(``python -m hardware.simulator`` in its own process over a pty, the host in this one), with
+a response table made from the model (:func:`write_model_table`), and labels that data
+"simulated rig", never "experiment".
+"""
+
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import os
+import subprocess
+import sys
+import time
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+#: The simulated protocols: (protocol, plan parameters). Short: 10 kPa steps, 0.4 s dwell (0.8 s where a point drops 40 kPa).
+SIMULATED_PLANS: tuple[tuple[str, dict[str, Any]], ...] = (
+    ("single-sweep", {"max_kpa": 40.0, "step_kpa": 10.0, "dwell_s": 0.4, "groups": (1,)}),
+    ("double-sweep", {"max_kpa": 40.0, "step_kpa": 10.0, "dwell_s": 0.4, "groups": (1, 2)}),
+    ("hold-sweep", {"max_kpa": 40.0, "step_kpa": 10.0, "dwell_s": 0.8, "groups": (1, 2),
+                    "hold_kpa": (10.0, 20.0, 30.0)}),
+)
+
+
+@dataclass
+class RigRun:
+    """One run's settled plan points."""
+
+    run_id: int
+    protocol: str
+    parameters: dict[str, Any]
+    exit_status: str
+    points: list[dict[str, Any]] = field(default_factory=list)
+    source: str = "rig"  # or "simulated_rig"
+    database: str = ""
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"run": self.run_id, "protocol": self.protocol, "parameters": self.parameters,
+                "exit_status": self.exit_status, "points": len(self.points),
+                "source": self.source, "database": self.database}
+
+
+def read_runs(db_path: Path, run_ids: list[int] | None = None,
+              source: str = "rig") -> list[RigRun]:
+    """The runs (all, or ``run_ids``) of a run database, read-only."""
+    from hardware.recorder import RunDatabase
+
+    db = RunDatabase(db_path, mark_stale=False)
+    try:
+        ids = run_ids if run_ids else [r.id for r in db.list_runs()]
+        out = []
+        for rid in ids:
+            meta = db.run(rid)  # ValueError naming --run for an unknown id
+            points = [e["detail"] for e in db.events(rid, "point_done")]
+            points.sort(key=lambda d: d.get("point", 0))
+            out.append(RigRun(rid, meta["protocol"], meta["parameters"],
+                              meta.get("exit_status", ""), points, source, str(db_path)))
+        return out
+    finally:
+        db.close()
+
+
+def _pressure(point: dict, group: int) -> float:
+    value = point.get(f"p{group}_kpa")
+    if value is None:
+        value = point.get("targets_kpa", [0.0, 0.0, 0.0])[group - 1]
+    return float(value)
+
+
+def bending_points(run: RigRun) -> dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """Series -> (swept pressure kPa, alpha deg, theta deg) of a sweep run."""
+    groups = tuple(run.parameters.get("groups") or ())
+    pts = [p for p in run.points if p.get("alpha_deg") is not None]
+    out: dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+    if run.protocol in ("single-sweep", "double-sweep") and groups:
+        name = "one group" if run.protocol == "single-sweep" else "two groups"
+        # the closing 0 kPa reference point repeats the first; keep the first only
+        seen, rows = set(), []
+        for p in pts:
+            x = round(_pressure(p, groups[0]), 6)
+            if p.get("label", "").endswith("(end)") or x in seen and x == 0.0:
+                continue
+            seen.add(x)
+            rows.append((_pressure(p, groups[0]), p["alpha_deg"], p.get("theta_deg")))
+        if rows:
+            a = np.array(rows, dtype=float)
+            out[name] = (a[:, 0], a[:, 1], a[:, 2])
+    elif run.protocol == "hold-sweep" and len(groups) == 2:
+        hold, sweep = groups
+        for h in run.parameters.get("hold_kpa") or ():
+            rows = [(_pressure(p, sweep), p["alpha_deg"], p.get("theta_deg")) for p in pts
+                    if abs(p.get("targets_kpa", [0, 0, 0])[hold - 1] - h) < 1e-6]
+            if rows:
+                a = np.array(rows, dtype=float)
+                out[f"group {hold} held at {h:g} kPa"] = (a[:, 0], a[:, 1], a[:, 2])
+    return out
+
+
+def blocked_force_points(run: RigRun) -> dict[str, tuple[float, np.ndarray, np.ndarray]]:
+    """Series -> (fixture alpha deg, increment kPa, total force N) of a blocked-force run."""
+    if run.protocol != "blocked-force" or not run.points:
+        return {}
+    params = run.parameters
+    base_group = int(params.get("base_group", 1))
+    base_kpa = float(params.get("base_kpa", 0.0))
+    fixture_alpha = run.points[1].get("alpha_deg") if len(run.points) > 1 else None
+    out: dict[str, tuple[float, np.ndarray, np.ndarray]] = {}
+    for gs in params.get("group_sets") or ():
+        tag = "+groups " + ",".join(map(str, gs)) if len(gs) > 1 else f"+group {gs[0]}"
+        label = f"groups {'+'.join(map(str, gs))} +"
+        rows = [(0.0, 0.0)]
+        for p in run.points:
+            if not str(p.get("label", "")).startswith(label):
+                continue
+            inc = float(p["targets_kpa"][gs[0] - 1]) - (base_kpa if gs[0] == base_group else 0)
+            force = sum(float(p.get(f"force{k}_n") or 0.0) for k in (1, 2, 3))
+            rows.append((inc, force))
+        if len(rows) > 1 and fixture_alpha is not None:
+            a = np.array(rows)
+            out[f"bent by group {base_group}, {tag}"] = (float(fixture_alpha), a[:, 0], a[:, 1])
+    return out
+
+
+# -- the simulated rig ---------------------------------------------------------------------
+
+
+def write_model_table(path: Path, params: Any, step_kpa: float = 5.0,
+                      max_kpa: float = 40.0) -> str:
+    """A simulator response table: the model's forward chain on a 3-group grid (kPa).
+
+    Returns the table's provenance text. Rows the table format refuses (alpha >= 90 deg)
+    are left out; the simulator takes the nearest row there.
+    """
+    from hardware.simulator.make_table import write_response_table
+    from model.chain import forward_chain
+
+    levels = np.arange(0.0, max_kpa + 1e-9, step_kpa)
+    grid = np.array(np.meshgrid(levels, levels, levels, indexing="ij")).reshape(3, -1).T
+    r = forward_chain(grid, params)
+    rows = []
+    for p, a, t, length, ok in zip(grid, r.alpha_rad, r.theta_rad, r.length_mm,
+                                   r.theta_defined, strict=True):
+        alpha = float(np.degrees(a))
+        if alpha < 89.9:
+            rows.append([*p, alpha, float(np.degrees(t)) if ok else 0.0, float(length),
+                         0.0, 0.0, 0.0])
+    write_response_table(path, rows)
+    return f"model forward chain on a {step_kpa:g} kPa grid to {max_kpa:g} kPa ({len(rows)} rows)"
+
+
+@contextlib.contextmanager
+def _simulator(table: Path, work: Path, seed: int) -> Iterator[Path]:
+    """``python -m hardware.simulator`` in its own process; yields the port file."""
+    port_file = work / "port.txt"
+    port_file.unlink(missing_ok=True)
+    log = open(work / "simulator-stderr.log", "w")  # noqa: SIM115 - closed below
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "hardware.simulator", "--port-file", str(port_file),
+         "--seed", str(seed), "--response-table", str(table)],
+        stdout=subprocess.DEVNULL, stderr=log, env={**os.environ, "PYTHONUNBUFFERED": "1"})
+    try:
+        deadline = time.monotonic() + 60.0
+        while not (port_file.is_file() and port_file.read_text().strip()):
+            if proc.poll() is not None:
+                raise RuntimeError(f"the simulator exited with code {proc.returncode}; see "
+                                   f"{work / 'simulator-stderr.log'}")
+            if time.monotonic() > deadline:
+                raise RuntimeError("the simulator did not start within 60 s")
+            time.sleep(0.1)
+        yield port_file
+    finally:
+        proc.terminate()
+        try:
+            proc.wait(10)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait(5)
+        log.close()
+
+
+def simulated_runs(work: Path, params: Any, progress: Callable | None = None,
+                   seed: int = 1) -> tuple[list[RigRun], str]:
+    """Run :data:`SIMULATED_PLANS` on the simulator; cached in ``work`` by the table's hash.
+
+    Returns the runs and the response table's provenance.
+    """
+    from hardware.protocols.plans import PlanParameters
+    from hardware.protocols.runner import run_protocol
+
+    work.mkdir(parents=True, exist_ok=True)
+    table = work / "response_table.csv"
+    provenance = write_model_table(table, params)
+    key = hashlib.sha256(table.read_bytes() + repr(SIMULATED_PLANS).encode()
+                         + str(seed).encode()).hexdigest()[:16]
+    db_path = work / f"runs-{key}.db"
+    done = work / f"runs-{key}.done"
+    if done.is_file() and db_path.is_file():
+        return read_runs(db_path, source="simulated_rig"), provenance
+    for stale in work.glob("runs-*.db*"):
+        stale.unlink()
+    with _simulator(table, work, seed) as port_file:
+        for k, (protocol, plan) in enumerate(SIMULATED_PLANS):
+            if progress is not None:
+                progress("simulated rig", k, len(SIMULATED_PLANS), protocol)
+            run_protocol(protocol, None, db_path, PlanParameters(**plan), port_file=port_file,
+                         note="pasoro report: simulated rig", progress=False, rate_hz=100)
+    if progress is not None:
+        progress("simulated rig", len(SIMULATED_PLANS), len(SIMULATED_PLANS), "done")
+    done.write_text(provenance)
+    return read_runs(db_path, source="simulated_rig"), provenance
