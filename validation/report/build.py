@@ -283,6 +283,9 @@ def force_quantities(fea: dict, law_fea: Any, rig_runs: list) -> list[Quantity]:
         else:
             q.missing["fea"] = (r.reason or r.status) if r is not None else "not run"
         q.missing["experiment"] = paper.FORCE_NOTE
+        q.notes.append("F1 of eq. (21) is the sum of dP_i (pi D^2/4) cos(alpha) (eq. (20)): "
+                       "it depends on the increments and alpha only, so both laws give the "
+                       "same force; they differ in the base pressure and L (see the provenance).")
         for run in rig_runs:
             for series, (fix_alpha, inc, force) in rig_source.blocked_force_points(run).items():
                 if abs(fix_alpha - alpha) > 5.0:

@@ -167,10 +167,12 @@ def compare(reference: Curve, curve: Curve, quantity: str = "", samples: int = 1
     ref_on = np.interp(np.linspace(lo, hi, samples), xr, yr)
     span = float(np.max(ref_on) - np.min(ref_on))
     rmse = float(math.sqrt(np.mean(diff**2)))
-    percent = 100.0 * rmse / span if span > 0 else None
+    # a reference that is constant to round-off (theta of a one-group bend) has no range
+    flat = span <= 1e-9 * max(float(np.max(np.abs(ref_on))), 1.0)
+    percent = None if flat else 100.0 * rmse / span
     return Comparison(quantity, curve.series, reference.label, curve.label,
                       (float(lo), float(hi)), rmse, float(np.max(np.abs(diff))), percent,
-                      int(grid.size), "" if percent is not None else "reference range is 0")
+                      int(grid.size), "reference is constant: no % of range" if flat else "")
 
 
 #: Which source is the reference of a quantity's comparisons, first available wins:

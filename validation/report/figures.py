@@ -22,6 +22,9 @@ _STYLE = {
                       "markerfacecolor": "none"},
 }
 _COLORS = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b")
+#: Colour per source where a quantity has one series only.
+_SOURCE_COLORS = {"model_paper": "#1f77b4", "model_fea": "#ff7f0e", "fea": "#2ca02c",
+                  "experiment": "black", "rig": "#d62728", "simulated_rig": "#9467bd"}
 
 
 def plot_quantity(quantity: Quantity, path: Path, dpi: int = 110) -> Path:
@@ -37,7 +40,7 @@ def plot_quantity(quantity: Quantity, path: Path, dpi: int = 110) -> Path:
     try:
         for c in quantity.curves:
             style = dict(_STYLE[c.source])
-            col = "black" if c.source == "experiment" and len(series) == 1 else color[c.series]
+            col = _SOURCE_COLORS[c.source] if len(series) == 1 else color[c.series]
             if style.get("markerfacecolor") != "none":
                 style.setdefault("markerfacecolor", col)
             ax.plot(c.x, c.y, color=col, label=c.label, **style)

@@ -44,6 +44,10 @@ def _num(value: Any, digits: int = 4) -> str:
     return _e(value)
 
 
+def _signed(value: float) -> str:
+    return f"{'+' if value >= 0 else '&minus;'} {abs(value):.5g}"
+
+
 def _table(header: list[str], rows: list[list[str]]) -> str:
     head = "".join(f"<th>{_e(h)}</th>" for h in header)
     body = "".join("<tr>" + "".join(rows_cell for rows_cell in r) + "</tr>" for r in rows)
@@ -51,6 +55,8 @@ def _table(header: list[str], rows: list[list[str]]) -> str:
 
 
 def _td(value: Any, num: bool = False) -> str:
+    if value is None:
+        return "<td>&ndash;</td>"
     return f'<td class="num">{_num(value)}</td>' if num else f"<td>{_e(value)}</td>"
 
 
@@ -123,7 +129,7 @@ def render_page(report: dict, figures: dict[str, Path | None], path: Path) -> Pa
     if law:
         out.append(
             f"<p>FEA-fitted law (<code>model.law.fit_law</code>, degree {law['degree']}): "
-            f"dL = {law['c2']:.5g} P&sup2; + {law['c1']:.5g} P + {law['c0']:.5g} (mm, kPa), "
+            f"dL = {law['c2']:.5g} P&sup2; {_signed(law['c1'])} P {_signed(law['c0'])} (mm, kPa), "
             f"R&sup2; = {law['r_squared']:.5f}, valid {law['valid_kpa'][0]:g} to "
             f"{law['valid_kpa'][1]:.4g} kPa; from {_e(law['source'])}.</p>")
     else:

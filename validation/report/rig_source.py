@@ -26,7 +26,8 @@ from typing import Any
 
 import numpy as np
 
-#: The simulated protocols: (protocol, plan parameters). Short: 10 kPa steps, 0.4 s dwell (0.8 s where a point drops 40 kPa).
+#: The simulated protocols: (protocol, plan parameters). Short: 10 kPa steps, 0.4 s dwell
+#: (0.8 s in the hold sweep, whose points drop 40 kPa: the valves slew 100 kPa/s).
 SIMULATED_PLANS: tuple[tuple[str, dict[str, Any]], ...] = (
     ("single-sweep", {"max_kpa": 40.0, "step_kpa": 10.0, "dwell_s": 0.4, "groups": (1,)}),
     ("double-sweep", {"max_kpa": 40.0, "step_kpa": 10.0, "dwell_s": 0.4, "groups": (1, 2)}),
@@ -91,7 +92,7 @@ def bending_points(run: RigRun) -> dict[str, tuple[np.ndarray, np.ndarray, np.nd
         seen, rows = set(), []
         for p in pts:
             x = round(_pressure(p, groups[0]), 6)
-            if p.get("label", "").endswith("(end)") or x in seen and x == 0.0:
+            if p.get("label", "").endswith("(end)") or (x in seen and x == 0.0):
                 continue
             seen.add(x)
             rows.append((_pressure(p, groups[0]), p["alpha_deg"], p.get("theta_deg")))
