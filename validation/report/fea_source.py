@@ -167,11 +167,20 @@ def builtin_fae_axisym(work: Path, size_mm: float = 2.5, max_kpa: float = 45.0) 
 
 
 def _call_run_case(case_path: Path, out_dir: Path, progress: Callable | None) -> dict:
-    """``fea.run.run_case`` with a progress callback where it takes one (else quiet)."""
-    from fea.case import load_case
+    """Run a case file through the fea run API: the edge's runner (``validation.fea_run``,
+    a progress callback) where it exists, else ``fea.run.run_case`` (a bool: quiet)."""
+    try:
+        from validation.cli.fea import load_case
+        from validation.fea_run import run_case as edge_run_case
+    except ImportError:
+        edge_run_case = None
+    if edge_run_case is not None:
+        case = load_case(case_path)
+        return edge_run_case(case, out_dir, progress, case_path=str(case_path))
+    from fea.case import load_case as fea_load_case
     from fea.run import run_case
 
-    case = load_case(case_path)
+    case = fea_load_case(case_path)
     params = inspect.signature(run_case).parameters
     kwargs: dict[str, Any] = {"case_path": str(case_path)}
     if "progress" in params:
