@@ -166,6 +166,10 @@ def builtin_fae_axisym(work: Path, size_mm: float = 2.5, max_kpa: float = 45.0) 
     return CaseInput("fae_axisym", case_path, "built-in", key_material=key)
 
 
+def _quiet(stage: str, done: float, total: float | None = None, info: str = "") -> None:
+    del stage, done, total, info
+
+
 def _call_run_case(case_path: Path, out_dir: Path, progress: Callable | None) -> dict:
     """Run a case file through the fea run API: the edge's runner (``validation.fea_run``,
     a progress callback) where it exists, else ``fea.run.run_case`` (a bool: quiet)."""
@@ -176,7 +180,7 @@ def _call_run_case(case_path: Path, out_dir: Path, progress: Callable | None) ->
         edge_run_case = None
     if edge_run_case is not None:
         case = load_case(case_path)
-        return edge_run_case(case, out_dir, progress, case_path=str(case_path))
+        return edge_run_case(case, out_dir, progress or _quiet, case_path=str(case_path))
     from fea.case import load_case as fea_load_case
     from fea.run import run_case
 
