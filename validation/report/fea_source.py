@@ -180,7 +180,9 @@ def _call_run_case(case_path: Path, out_dir: Path, progress: Callable | None) ->
         edge_run_case = None
     if edge_run_case is not None:
         case = load_case(case_path)
-        return edge_run_case(case, out_dir, progress or _quiet, case_path=str(case_path))
+        extra = {"png": False} if "png" in inspect.signature(edge_run_case).parameters else {}
+        return edge_run_case(case, out_dir, progress or _quiet, case_path=str(case_path),
+                             **extra)
     from fea.case import load_case as fea_load_case
     from fea.run import run_case
 
@@ -282,7 +284,7 @@ def fae_elongation(result: FeaResult) -> tuple[np.ndarray, np.ndarray, str]:
     if all("elongation_mm" in s for s in steps):
         p = [step_pressure_kpa(s) for s in steps]
         dl = [float(s["elongation_mm"]) for s in steps]
-        how = str(result.summary.get("elongation_source", "elongation_mm of the case output"))
+        how = _elongation_how(str(steps[-1].get("elongation_source", "")))
     else:
         if result.out_dir is None:
             raise ValueError("no result folder to read the VTU files from")
@@ -295,6 +297,15 @@ def fae_elongation(result: FeaResult) -> tuple[np.ndarray, np.ndarray, str]:
         dl = [top_mean_uz(v) for v in vtus]
         how = "area-weighted mean axial displacement of the free top (no rigid top)"
     return np.r_[0.0, p], np.r_[0.0, dl], how
+
+
+def _elongation_how(source: str) -> str:
+    """A reader's phrase for the case output's ``elongation_source``."""
+    if source == "top_mean":
+        return "area-weighted mean axial displacement of the top (no rigid top)"
+    if source.startswith("rigid_body:"):
+        return f"axial translation of the rigid top '{source.split(':', 1)[1]}'"
+    return f"elongation_mm of the case output ({source or 'source not stated'})"
 
 
 def _rigid(step: dict, name: str = "platform_moving") -> dict | None:

@@ -141,7 +141,9 @@ def render_page(report: dict, figures: dict[str, Path | None], path: Path) -> Pa
         rows = [[_td(r["run"]), _td(r["protocol"]), _td(r["exit_status"]), _td(r["points"], True),
                  _td(r["source"])] for r in rig["runs"]]
         out.append(_table(["run", "protocol", "exit status", "points", "source"], rows))
-    out.append("<h2>Quantities</h2>")
+    links = " &middot; ".join(f'<a href="#{_e(q["key"])}">{_e(q["title"])}</a>'
+                              for q in report["quantities"])
+    out.append(f"<h2>Quantities</h2><p class=\"note\">{links}</p>")
     for q in report["quantities"]:
         out.append(_quantity(q, figures.get(q["key"])))
     out.append("<h2>Shapes</h2>")
