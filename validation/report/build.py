@@ -154,7 +154,11 @@ def fae_quantity(fea: dict, law_fea: Any, law_info: dict | None, law_missing: st
         if r is None or not r.summary.get("steps"):
             raise ValueError(r.reason if r else "not run")
         p, dl, how = fea_source.fae_elongation(r)
-        q.add(Curve("fea", f"FEA ({r.name})", p, dl, f"{r.case_path}: {how}", kind="points"))
+        label = f"FEA ({r.name})"
+        if r.status == "failed":
+            label += f", converged to {p[-1]:.3g} kPa"
+            q.notes.append(f"The FEA stopped at {p[-1]:.3g} kPa: {r.reason}")
+        q.add(Curve("fea", label, p, dl, f"{r.case_path}: {how}", kind="points"))
         q.notes.append(f"FEA elongation: {how}.")
     except ValueError as exc:
         q.missing["fea"] = str(exc)

@@ -3,8 +3,8 @@
 Each case's result lives in ``<cache>/<case>-<key>/`` where ``key`` is a sha256 of the case
 file, the mesh file it names (if any) and the versions of pasoro and scikit-fem: a second
 report reuses every result whose inputs did not change. A result counts only when its
-``report-cache.json`` marker exists, written after the run finished, so a killed run is
-redone rather than half-read.
+``report-cache.json`` marker exists, written after the run finished (converged or not: the
+same inputs fail the same way), so a killed run is redone rather than half-read.
 
 Until ``validation/cases/fae_axisym.toml`` ships, the axisymmetric FAE comes from a case
 made here (:func:`builtin_fae_axisym`): geometry's default FAE (r, z) mesh, Dragon Skin 10
@@ -82,7 +82,13 @@ class FeaResult:
 
     @property
     def available(self) -> bool:
+        """Converged and read (a failed run's converged steps are used where noted)."""
         return self.status in ("ran", "cached") and bool(self.summary)
+
+    @property
+    def last_pressure_kpa(self) -> float | None:
+        steps = self.summary.get("steps") or []
+        return step_pressure_kpa(steps[-1]) if steps else None
 
     def as_dict(self) -> dict[str, Any]:
         return {"name": self.name, "status": self.status, "reason": self.reason,
@@ -215,8 +221,12 @@ def run_or_load(case: CaseInput, cache_dir: Path, progress: Callable | None = No
     base = FeaResult(case.name, "missing", case_path=str(case.path), case_sha256=sha,
                      out_dir=folder, origin=case.origin)
     if cached is not None:
-        base.status, base.summary = "cached", cached.get("summary", {})
+        base.summary = cached.get("summary", {})
         base.wall_s = float(cached.get("wall_s", 0.0))
+        base.status = "cached"
+        if not base.summary.get("converged", False):
+            base.status = "failed"
+            base.reason = f"(cached) did not converge: {base.summary.get('message', '?')}"
         return base
     if not run:
         base.status, base.reason = "skipped", "no cached result (--quick runs only fae_axisym)"
@@ -231,15 +241,17 @@ def run_or_load(case: CaseInput, cache_dir: Path, progress: Callable | None = No
         base.status, base.reason = "failed", f"{type(exc).__name__}: {exc}"
         return base
     wall = time.perf_counter() - start
-    if not summary.get("converged", False):
-        base.status = "failed"
-        base.reason = f"did not converge: {summary.get('message', '?')}"
-        base.summary = summary  # the converged steps are still worth plotting
-        return base
+    # a finished run is cached also when it did not converge: the same inputs fail the same
+    # way, and its converged steps are still worth plotting
     (folder / MARKER).write_text(json.dumps(
         {"case": str(case.path), "case_sha256": sha, "versions": versions_key(),
          "wall_s": wall, "summary": _jsonable(summary)}, default=str))
-    base.status, base.summary, base.wall_s = "ran", summary, wall
+    base.summary, base.wall_s = summary, wall
+    if not summary.get("converged", False):
+        base.status = "failed"
+        base.reason = f"did not converge: {summary.get('message', '?')}"
+        return base
+    base.status = "ran"
     return base
 
 

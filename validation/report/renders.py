@@ -6,7 +6,27 @@ off-screen GL context still gets its report, with the reason in the page.
 
 from __future__ import annotations
 
+import contextlib
+import os
+import sys
+from collections.abc import Iterator
 from pathlib import Path
+
+
+@contextlib.contextmanager
+def muted_stderr() -> Iterator[None]:
+    """File descriptor 2 to /dev/null for the block: VTK's C++ code prints "bad X server
+    connection" on a headless host straight there, past any Python-level redirect."""
+    sys.stderr.flush()
+    saved = os.dup(2)
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, 2)
+    os.close(devnull)
+    try:
+        yield
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
 
 
 def section(vtu: Path, png: Path) -> Path:
@@ -77,6 +97,8 @@ def mold_set(png: Path, what: str = "fae") -> tuple[Path | None, str | None, dic
         molds = build_for(DEFAULT_GEOMETRY, what, MoldSettings())
         info = {"what": what, "parts": [p.name for p in molds.parts],
                 "volume_check": molds.volume.as_dict(), "warnings": list(molds.warnings)}
-        return render_exploded(molds, png), None, info
+        with muted_stderr():
+            path = render_exploded(molds, png)
+        return path, None, info
     except Exception as exc:
         return None, f"mold render failed: {type(exc).__name__}: {exc}", {}
