@@ -386,12 +386,14 @@ def build_report(opts: ReportOptions, progress: Progress | None = None) -> Repor
         progress("renders", 0, 3, "FAE")
         fae = fea.get("fae_3d") if fea.get("fae_3d") and fea["fae_3d"].available \
             else fea.get("fae_axisym")
-        png, why = renders.deformed(fae.out_dir if fae and fae.available else None,
+        png, why = renders.deformed(fae.out_dir if fae and fae.summary.get("steps") else None,
                                     out / "figures" / "render_fae.png",
                                     3 if fae and fae.name == "fae_3d" else 2)
         shots.append({"title": "Deformed FAE (FEA, last step)", "png": png and str(png),
                       "reason": why or "", "caption": f"{fae.name if fae else ''}: colored by "
-                      "von Mises stress (MPa); (r, z) section for the axisymmetric case"})
+                      "von Mises stress (MPa); (r, z) section for the axisymmetric case"
+                      + (f"; last converged step at {fae.last_pressure_kpa:.3g} kPa"
+                         if fae and fae.last_pressure_kpa is not None else "")})
         progress("renders", 1, 3, "robot")
         robot = next((fea[n] for n in ("robot_one_group", "robot_two_groups")
                       if fea.get(n) and fea[n].available), None)
