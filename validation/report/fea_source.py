@@ -364,7 +364,7 @@ def robot_attitudes(result: FeaResult) -> dict[str, np.ndarray]:
 
 
 def robot_reactions(result: FeaResult) -> dict[str, np.ndarray]:
-    """Per step: group pressures (kPa) and the platform's normal reaction force (N)."""
+    """Per step: group pressures (kPa) and the platform's normal reaction force F1 (N)."""
     rows = []
     for s in result.summary.get("steps", []):
         body = _rigid(s)
@@ -374,7 +374,11 @@ def robot_reactions(result: FeaResult) -> dict[str, np.ndarray]:
         if force is None:
             raise ValueError("the platform_moving entry has no reaction_force_n")
         f = np.atleast_1d(np.asarray(force, dtype=float))
-        rows.append([*group_pressures_kpa(s), float(np.linalg.norm(f)),
+        rot = body.get("rotation_matrix")
+        # F1 of eq. (21): the component along the platform's normal (its rotated z axis)
+        normal = np.asarray(rot, dtype=float)[:, 2] if rot is not None and f.size == 3 else None
+        f1 = abs(float(f @ normal)) if normal is not None else float(np.linalg.norm(f))
+        rows.append([*group_pressures_kpa(s), f1,
                      float(body.get("alpha_deg", float("nan")))])
     if not rows:
         raise ValueError("the result has no converged steps")
