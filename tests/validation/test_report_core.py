@@ -143,3 +143,38 @@ def test_rig_database_points_become_series(tmp_path):
     np.testing.assert_allclose(alpha, [0.0, 15.0, 30.0])
     with pytest.raises(ValueError, match="--run = 9"):
         rig_source.read_runs(tmp_path / "runs.db", [9])
+
+
+def _robot_step(p: tuple[float, float, float], alpha_deg: float, theta_deg: float = 0.0,
+                force_n=(0.0, 0.0, 0.0)) -> dict:
+    a = math.radians(alpha_deg)
+    rot = [[math.cos(a), 0.0, math.sin(a)], [0.0, 1.0, 0.0], [-math.sin(a), 0.0, math.cos(a)]]
+    cavities = {f"cavity_E{g}_L{j}": p[g - 1] for g in (1, 2, 3) for j in (1, 2, 3)}
+    return {"pressure_kpa": cavities, "rigid_bodies": {"platform_moving": {
+        "alpha_deg": alpha_deg, "theta_deg": theta_deg, "rotation_matrix": rot,
+        "force_n": list(force_n)}}}
+
+
+def test_robot_steps_give_group_pressures_pose_and_normal_force():
+    res = fea_source.FeaResult("robot_one_group", "ran", summary={"steps": [
+        _robot_step((20.0, 0.0, 0.0), 30.0, -60.0, (1.0, 2.0, 3.0))]})
+    a = fea_source.robot_attitudes(res)
+    assert a["pressures_kpa"].tolist() == [[20.0, 0.0, 0.0]]
+    assert a["alpha_deg"][0] == 30.0 and a["theta_deg"][0] == -60.0
+    r = fea_source.robot_reactions(res)
+    # normal of Ry(30 deg): (sin 30, 0, cos 30)
+    assert r["force_n"][0] == pytest.approx(1.0 * 0.5 + 3.0 * math.cos(math.radians(30)))
+
+
+def test_blocked_force_steps_become_increment_series():
+    base, k = 7.36, 0.68  # kPa, N/kPa
+    steps = [_robot_step((base, 0.0, 0.0), 15.0, force_n=(0.0, 0.0, 2.0))]
+    steps += [_robot_step((base + d, 0.0, 0.0), 15.0, force_n=(0.0, 0.0, 2.0 + k * d / math.cos(
+        math.radians(15)))) for d in (5.0, 10.0)]
+    steps += [_robot_step((base + d, d, 0.0), 15.0, force_n=(0.0, 0.0, 2.0)) for d in (5.0,)]
+    res = fea_source.FeaResult("robot_blocked_force", "ran", summary={"steps": steps})
+    found = fea_source.blocked_force_points(res, (15.0,))
+    x, f = found[(15.0, (1,))]
+    np.testing.assert_allclose(x, [5.0, 10.0])
+    np.testing.assert_allclose(f, [k * 5.0, k * 10.0], rtol=1e-12)
+    assert (15.0, (1, 2)) in found and (30.0, (1,)) not in found

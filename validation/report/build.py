@@ -233,7 +233,15 @@ def bending_quantities(fea: dict, law_fea: Any, rig_runs: list, quick: bool) -> 
             qh.add(Curve(src, f"{label}, {series}", b["pressure_kpa"], b["alpha_deg"],
                          "model.chain.forward_chain", series=series))
     r = fea.get("robot_hold_sweep")
-    qh.missing["fea"] = (r.reason or r.status) if r is not None else "not run"
+    try:
+        if r is None or not r.available:
+            raise ValueError((r.reason or r.status) if r is not None else "not run")
+        for h, (x, alpha) in fea_source.hold_sweep_points(r, model_source.HOLD_KPA).items():
+            series = f"group 1 held at {h:g} kPa"
+            qh.add(Curve("fea", f"FEA (robot_hold_sweep), {series}", x, alpha,
+                         f"{r.case_path}: platform_moving pose", series=series, kind="points"))
+    except ValueError as exc:
+        qh.missing["fea"] = str(exc)
     qh.notes.append(paper.HOLD_NOTE)
     for run in rig_runs:
         for series, (x, alpha, theta) in rig_source.bending_points(run).items():
@@ -276,16 +284,21 @@ def force_quantities(fea: dict, law_fea: Any, rig_runs: list) -> list[Quantity]:
         if law_fea is None:
             q.missing["model_fea"] = "no FEA-fitted law"
         r = fea.get("robot_blocked_force")
-        if r is not None and r.available:
-            try:
-                rx = fea_source.robot_reactions(r)
-                q.notes.append(f"FEA reactions of {r.case_path} are listed in report.json.")
-                q.missing["fea"] = "the blocked-force case's series are not mapped yet"
-                del rx
-            except ValueError as exc:
-                q.missing["fea"] = str(exc)
-        else:
-            q.missing["fea"] = (r.reason or r.status) if r is not None else "not run"
+        try:
+            if r is None or not r.available:
+                raise ValueError((r.reason or r.status) if r is not None else "not run")
+            names = {on: name for name, (bent_by, on) in model_source.FORCE_SERIES.items()
+                     if bent_by == (1,)}
+            found = fea_source.blocked_force_points(r, (alpha,))
+            for (_, groups), (x, f) in found.items():
+                series = names.get(groups, f"+groups {','.join(map(str, groups))}")
+                q.add(Curve("fea", f"FEA (robot_blocked_force), {series}", np.r_[0.0, x],
+                            np.r_[0.0, f], f"{r.case_path}: platform_moving reaction along "
+                            "its normal, less the base state's", series=series, kind="points"))
+            if not found:
+                raise ValueError(f"no step with platform_moving at {alpha:g} deg")
+        except ValueError as exc:
+            q.missing["fea"] = str(exc)
         q.missing["experiment"] = paper.FORCE_NOTE
         q.notes.append("F1 of eq. (21) is the sum of dP_i (pi D^2/4) cos(alpha) (eq. (20)): "
                        "it depends on the increments and alpha only, so both laws give the "

@@ -384,3 +384,39 @@ def robot_reactions(result: FeaResult) -> dict[str, np.ndarray]:
         raise ValueError("the result has no converged steps")
     a = np.array(rows)
     return {"pressures_kpa": a[:, :3], "force_n": a[:, 3], "alpha_deg": a[:, 4]}
+
+
+def hold_sweep_points(result: FeaResult, hold_kpa: tuple[float, ...], held: int = 1,
+                      swept: int = 2, tol_kpa: float = 0.05) -> dict[float, tuple]:
+    """Held pressure -> (swept pressure kPa, alpha deg) of the steps where group ``held``
+    sits at that pressure (the ramps up to it are left out)."""
+    a = robot_attitudes(result)
+    out: dict[float, tuple] = {}
+    for h in hold_kpa:
+        on = np.abs(a["pressures_kpa"][:, held - 1] - h) <= tol_kpa
+        if on.any():
+            out[h] = (a["pressures_kpa"][on, swept - 1], a["alpha_deg"][on])
+    return out
+
+
+def blocked_force_points(result: FeaResult, alphas_deg: tuple[float, ...],
+                         tol_deg: float = 1.0) -> dict[tuple[float, tuple[int, ...]], tuple]:
+    """(fixture alpha, groups with an increment) -> (increment kPa, F1 N) of a blocked-force
+    result. The base of each fixture angle is the lowest pressure per group at that angle;
+    an increment is a step's pressure above it."""
+    r = robot_reactions(result)
+    out: dict[tuple[float, tuple[int, ...]], tuple] = {}
+    for alpha in alphas_deg:
+        on = np.abs(r["alpha_deg"] - alpha) <= tol_deg
+        if not on.any():
+            continue
+        p = r["pressures_kpa"][on]
+        inc = p - p.min(axis=0)
+        force = r["force_n"][on]
+        base_force = force[np.argmin(inc.sum(axis=1))]
+        for k in range(len(p)):
+            groups = tuple(int(g) + 1 for g in np.flatnonzero(inc[k] > 1e-6))
+            key = (alpha, groups or ())
+            x, y = out.get(key, (np.zeros(0), np.zeros(0)))
+            out[key] = (np.r_[x, inc[k].max()], np.r_[y, force[k] - base_force])
+    return {k: v for k, v in out.items() if k[1]}
