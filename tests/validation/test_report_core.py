@@ -167,14 +167,29 @@ def test_robot_steps_give_group_pressures_pose_and_normal_force():
 
 
 def test_blocked_force_steps_become_increment_series():
-    base, k = 7.36, 0.68  # kPa, N/kPa
-    steps = [_robot_step((base, 0.0, 0.0), 15.0, force_n=(0.0, 0.0, 2.0))]
-    steps += [_robot_step((base + d, 0.0, 0.0), 15.0, force_n=(0.0, 0.0, 2.0 + k * d / math.cos(
-        math.radians(15)))) for d in (5.0, 10.0)]
-    steps += [_robot_step((base + d, d, 0.0), 15.0, force_n=(0.0, 0.0, 2.0)) for d in (5.0,)]
+    k, c15 = 0.68, math.cos(math.radians(15))  # N/kPa along the normal
+
+    def step(p):  # F1 = k * sum(p) along the normal, plus a base force of 2 N
+        return _robot_step(p, 15.0, force_n=(0.0, 0.0, (2.0 + k * sum(p)) / c15))
+
+    steps = [step((0.0, 0.0, 0.0))]
+    steps += [step((d, 0.0, 0.0)) for d in (5.0, 25.0)]  # group 1 raised
+    steps += [step((25.0, d, 0.0)) for d in (10.0, 25.0)]  # then group 2
+    steps += [step((12.0, 12.0, 12.0))]  # the way back: in no series
     res = fea_source.FeaResult("robot_blocked_force", "ran", summary={"steps": steps})
     found = fea_source.blocked_force_points(res, (15.0,))
-    x, f = found[(15.0, (1,))]
-    np.testing.assert_allclose(x, [5.0, 10.0])
-    np.testing.assert_allclose(f, [k * 5.0, k * 10.0], rtol=1e-12)
-    assert (15.0, (1, 2)) in found and (30.0, (1,)) not in found
+    x, f = found[(15.0, 1, ())]
+    np.testing.assert_allclose(x, [0.0, 5.0, 25.0])
+    np.testing.assert_allclose(f, [0.0, k * 5.0, k * 25.0], rtol=1e-12, atol=1e-12)
+    x, f = found[(15.0, 2, (1,))]
+    np.testing.assert_allclose(x, [0.0, 10.0, 25.0])  # group 1 at the top, group 2 at 0..25
+    np.testing.assert_allclose(f, [k * 25.0, k * 35.0, k * 50.0], rtol=1e-12)
+    assert (15.0, 3, (1, 2)) not in found and not fea_source.blocked_force_points(res, (30.0,))
+
+
+def test_model_force_of_a_held_group_adds_its_share():
+    from model.parameters import DEFAULT_PARAMETERS as P
+
+    f = model_source.blocked_force(P, 30.0, (1,), (2,), held=(1,))
+    per_kpa = math.pi * P.fae_diameter_mm**2 / 4 * math.cos(math.radians(30)) / 1000.0
+    np.testing.assert_allclose(f["force_n"], per_kpa * (25.0 + f["increment_kpa"]), rtol=1e-12)

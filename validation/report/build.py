@@ -270,10 +270,14 @@ def force_quantities(fea: dict, law_fea: Any, rig_runs: list) -> list[Quantity]:
         q = Quantity(f"blocked_force_{alpha:g}",
                      f"{figs[alpha]}: blocked force at alpha = {alpha:g} deg",
                      "pressure increment dP (kPa)", "normal output force F1 (N)")
-        for series, (bent_by, on) in model_source.FORCE_SERIES.items():
+        runs = [(name, bent_by, on, ()) for name, (bent_by, on)
+                in model_source.FORCE_SERIES.items()]
+        runs += [(name, bent_by, (g,), held) for name, (bent_by, g, held)
+                 in model_source.SEQUENTIAL_SERIES.items()]
+        for series, bent_by, on, held in runs:
             for src, label, params in laws:
                 try:
-                    f = model_source.blocked_force(params, alpha, bent_by, on)
+                    f = model_source.blocked_force(params, alpha, bent_by, on, held=held)
                 except ValueError as exc:
                     q.missing[f"{src} ({series})"] = str(exc)
                     continue
@@ -287,11 +291,12 @@ def force_quantities(fea: dict, law_fea: Any, rig_runs: list) -> list[Quantity]:
         try:
             if r is None or not r.available:
                 raise ValueError((r.reason or r.status) if r is not None else "not run")
-            names = {on: name for name, (bent_by, on) in model_source.FORCE_SERIES.items()
-                     if bent_by == (1,)}
+            names = {(g, held): name for name, (_, g, held)
+                     in model_source.SEQUENTIAL_SERIES.items()}
+            names[(1, ())] = "bent by group 1, +group 1"
             found = fea_source.blocked_force_points(r, (alpha,))
-            for (_, groups), (x, f) in found.items():
-                series = names.get(groups, f"+groups {','.join(map(str, groups))}")
+            for (_, g, held), (x, f) in found.items():
+                series = names.get((g, held), f"+group {g}")
                 q.add(Curve("fea", f"FEA (robot_blocked_force), {series}", np.r_[0.0, x],
                             np.r_[0.0, f], f"{r.case_path}: platform_moving reaction along "
                             "its normal, less the base state's", series=series, kind="points"))

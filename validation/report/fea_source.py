@@ -125,7 +125,17 @@ def cache_key(case: CaseInput) -> str:
         h.update(mesh.read_bytes())
     h.update(case.key_material)
     h.update(versions_key().encode())
+    h.update(_geometry_key())
     return h.hexdigest()
+
+
+def _geometry_key() -> bytes:
+    """The default geometry: cases with a ``[part]`` table mesh it at run time."""
+    try:
+        from geometry.parameters import DEFAULT_GEOMETRY
+    except ImportError:  # pragma: no cover - geometry ships with the project
+        return b""
+    return repr(DEFAULT_GEOMETRY).encode()
 
 
 def _mesh_file(case_path: Path) -> Path | None:
@@ -400,23 +410,31 @@ def hold_sweep_points(result: FeaResult, hold_kpa: tuple[float, ...], held: int 
 
 
 def blocked_force_points(result: FeaResult, alphas_deg: tuple[float, ...],
-                         tol_deg: float = 1.0) -> dict[tuple[float, tuple[int, ...]], tuple]:
-    """(fixture alpha, groups with an increment) -> (increment kPa, F1 N) of a blocked-force
-    result. The base of each fixture angle is the lowest pressure per group at that angle;
-    an increment is a step's pressure above it."""
+                         tol_deg: float = 1.0, tol_kpa: float = 1e-6) -> dict[tuple, tuple]:
+    """(fixture alpha, swept group, held groups) -> (increment kPa, F1 N) of a blocked-force
+    result whose stages raise one group after the other (the shipped case's order).
+
+    At each fixture angle the increments are the pressures above that angle's lowest, the
+    force is F1 less the base state's; a step belongs to group g's sweep when the groups
+    before g are at the top increment and the ones after it at zero.
+    """
     r = robot_reactions(result)
-    out: dict[tuple[float, tuple[int, ...]], tuple] = {}
+    out: dict[tuple, tuple] = {}
     for alpha in alphas_deg:
         on = np.abs(r["alpha_deg"] - alpha) <= tol_deg
         if not on.any():
             continue
-        p = r["pressures_kpa"][on]
-        inc = p - p.min(axis=0)
+        inc = r["pressures_kpa"][on] - r["pressures_kpa"][on].min(axis=0)
         force = r["force_n"][on]
         base_force = force[np.argmin(inc.sum(axis=1))]
-        for k in range(len(p)):
-            groups = tuple(int(g) + 1 for g in np.flatnonzero(inc[k] > 1e-6))
-            key = (alpha, groups or ())
-            x, y = out.get(key, (np.zeros(0), np.zeros(0)))
-            out[key] = (np.r_[x, inc[k].max()], np.r_[y, force[k] - base_force])
-    return {k: v for k, v in out.items() if k[1]}
+        top = float(inc.max())
+        for k in range(len(inc)):
+            for g in (1, 2, 3):
+                before = inc[k, : g - 1]
+                after = inc[k, g:]
+                if np.all(np.abs(before - top) <= tol_kpa) and np.all(after <= tol_kpa):
+                    key = (alpha, g, tuple(range(1, g)))
+                    x, y = out.get(key, (np.zeros(0), np.zeros(0)))
+                    # no break: the end of one group's sweep starts the next group's
+                    out[key] = (np.r_[x, inc[k, g - 1]], np.r_[y, force[k] - base_force])
+    return out

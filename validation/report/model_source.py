@@ -34,6 +34,13 @@ FORCE_SERIES = {
     "bent by group 1, +groups 1,2,3": ((1,), (1, 2, 3)),
     "bent by groups 1,2, +groups 1,2": ((1, 2), (1, 2)),
 }
+#: The shipped blocked-force case's order (validation/cases/robot_blocked_force.toml): one
+#: group after the other is raised by up to INCREMENT_MAX_KPA, the earlier ones held there.
+#: Series -> (bent by, the group swept, the groups held at INCREMENT_MAX_KPA).
+SEQUENTIAL_SERIES = {
+    "+group 2, group 1 held at +25 kPa": ((1,), 2, (1,)),
+    "+group 3, groups 1,2 held at +25 kPa": ((1,), 3, (1, 2)),
+}
 
 
 def params_with(law: PressureLaw, base: RobotParameters = DEFAULT_PARAMETERS) -> RobotParameters:
@@ -99,12 +106,15 @@ def fixture_attitude(params: RobotParameters, alpha_deg: float,
 
 
 def blocked_force(params: RobotParameters, alpha_deg: float, bent_by: tuple[int, ...],
-                  increments_on: tuple[int, ...],
-                  top_kpa: float = INCREMENT_MAX_KPA) -> dict[str, np.ndarray | float]:
-    """F_1 (N) against the pressure increment (kPa) on ``increments_on`` at a fixed attitude."""
+                  increments_on: tuple[int, ...], top_kpa: float = INCREMENT_MAX_KPA,
+                  held: tuple[int, ...] = ()) -> dict[str, np.ndarray | float]:
+    """F_1 (N) against the pressure increment (kPa) on ``increments_on`` at a fixed attitude;
+    the groups ``held`` carry the increment ``top_kpa`` throughout."""
     att = fixture_attitude(params, alpha_deg, bent_by)
     inc = np.linspace(0.0, top_kpa, 26)
-    dp = _pressures({g: inc for g in increments_on}, inc.size) / 1000.0  # kPa -> MPa
+    levels: dict[int, np.ndarray | float] = {g: top_kpa for g in held}
+    levels.update({g: inc for g in increments_on})
+    dp = _pressures(levels, inc.size) / 1000.0  # kPa -> MPa
     load = load_for_increments(att["theta_rad"], att["alpha_rad"], att["length_mm"], dp, params)
     return {"increment_kpa": inc, "force_n": np.asarray(load.force_n),
             "moment_nmm": np.asarray(load.moment_nmm), "base_kpa": att["base_kpa"],
