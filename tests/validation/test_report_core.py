@@ -184,7 +184,9 @@ def test_blocked_force_steps_become_increment_series():
     x, f = found[(15.0, 2, (1,))]
     np.testing.assert_allclose(x, [0.0, 10.0, 25.0])  # group 1 at the top, group 2 at 0..25
     np.testing.assert_allclose(f, [k * 25.0, k * 35.0, k * 50.0], rtol=1e-12)
-    assert (15.0, 3, (1, 2)) not in found and not fea_source.blocked_force_points(res, (30.0,))
+    # groups 1 and 2 at the top start group 3's sweep (at 0); the way back is in no series
+    assert found[(15.0, 3, (1, 2))][0].tolist() == [0.0]
+    assert not fea_source.blocked_force_points(res, (30.0,))
 
 
 def test_model_force_of_a_held_group_adds_its_share():
