@@ -35,6 +35,9 @@ SIMULATED_PLANS: tuple[tuple[str, dict[str, Any]], ...] = (
                     "hold_kpa": (10.0, 20.0, 30.0)}),
 )
 
+#: The note of the runs the report makes on the simulator.
+SIMULATED_NOTE = "pasoro report: simulated rig"
+
 
 @dataclass
 class RigRun:
@@ -67,8 +70,11 @@ def read_runs(db_path: Path, run_ids: list[int] | None = None,
             meta = db.run(rid)  # ValueError naming --run for an unknown id
             points = [e["detail"] for e in db.events(rid, "point_done")]
             points.sort(key=lambda d: d.get("point", 0))
+            # a run the report itself made on the simulator stays "simulated rig" when its
+            # database is given back as --rig-db
+            src = "simulated_rig" if SIMULATED_NOTE in str(meta.get("note", "")) else source
             out.append(RigRun(rid, meta["protocol"], meta["parameters"],
-                              meta.get("exit_status", ""), points, source, str(db_path)))
+                              meta.get("exit_status", ""), points, src, str(db_path)))
         return out
     finally:
         db.close()
@@ -217,7 +223,7 @@ def simulated_runs(work: Path, params: Any, progress: Callable | None = None,
             if progress is not None:
                 progress("simulated rig", k, len(SIMULATED_PLANS), protocol)
             run_protocol(protocol, None, db_path, PlanParameters(**plan), port_file=port_file,
-                         note="pasoro report: simulated rig", progress=False, rate_hz=100)
+                         note=SIMULATED_NOTE, progress=False, rate_hz=100)
     if progress is not None:
         progress("simulated rig", len(SIMULATED_PLANS), len(SIMULATED_PLANS), "done")
     done.write_text(provenance)
