@@ -366,7 +366,10 @@ def build_report(opts: ReportOptions, progress: Progress | None = None) -> Repor
     rig_runs: list = []
     if opts.rig_db is not None:
         rig_runs = rig_source.read_runs(opts.rig_db, list(opts.runs) or None)
-        rig = {"description": f"Experiment: rig runs read from {opts.rig_db} (read-only).",
+        sims = sum(r.source == "simulated_rig" for r in rig_runs)
+        rig = {"description": f"Experiment: rig runs read from {opts.rig_db} (read-only)"
+               + (f"; {sims} of them made on the simulator (their note says so), labelled "
+                  "'simulated rig'." if sims else "."),
                "runs": [r.as_dict() for r in rig_runs]}
     elif opts.simulate_rig:
         from model.parameters import DEFAULT_PARAMETERS
