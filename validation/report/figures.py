@@ -36,7 +36,10 @@ def plot_quantity(quantity: Quantity, path: Path, dpi: int = 110) -> Path:
 
     series = sorted({c.series for c in quantity.curves} | {c.series for c in quantity.claims})
     color = {s: _COLORS[k % len(_COLORS)] for k, s in enumerate(series)}
-    fig, ax = plt.subplots(figsize=(7.2, 4.6))
+    entries = len(quantity.curves) + len(quantity.claims)
+    rows = (entries + 1) // 2
+    # the legend goes below the axes, in two columns: inside, a dozen curves hid the data
+    fig, ax = plt.subplots(figsize=(7.6, 4.4 + 0.2 * rows))
     try:
         for c in quantity.curves:
             style = dict(_STYLE[c.source])
@@ -54,8 +57,9 @@ def plot_quantity(quantity: Quantity, path: Path, dpi: int = 110) -> Path:
         ax.set_ylabel(quantity.y_label)
         ax.set_title(quantity.title, fontsize=11)
         ax.grid(True, alpha=0.3)
-        if quantity.curves or quantity.claims:
-            ax.legend(fontsize=7, loc="best", framealpha=0.85)
+        if entries:
+            ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=2,
+                      frameon=False)
         else:
             ax.text(0.5, 0.5, "no data", ha="center", va="center", transform=ax.transAxes)
         fig.tight_layout()
