@@ -52,6 +52,7 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, model_validator
 
+from fea.case_reinforcement import ReinforcementSpec
 from fea.materials import LinearElasticMaterial, Material, YeohMaterial
 
 GeometryKind = Literal["thick_cylinder", "thick_sphere", "block", "mesh"]
@@ -251,6 +252,7 @@ class Case(_Strict):
     constraint: list[Annotated[FixedConstraint | RotationConstraint, Field(discriminator="kind")]]
     solver: SolverSpec = SolverSpec()
     output: OutputSpec = OutputSpec()
+    reinforcement: list[ReinforcementSpec] = []  # embedded wires (fea.case_reinforcement)
     _base_dir: str = PrivateAttr(".")
 
     @property
