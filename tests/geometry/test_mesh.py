@@ -10,7 +10,7 @@ import pytest
 import skfem
 import trimesh
 
-from geometry import export, mesh, profile, solids
+from geometry import export, membrane, mesh, profile, solids
 from geometry.parameters import FAEParameters, FAUParameters
 
 FAU = FAUParameters()
@@ -230,16 +230,15 @@ def test_axisymmetric_volume_and_thin_wall_resolution(axisym):
         math.pi * (fau.wire_diameter_mm / 2) ** 2
     )
     assert vol == pytest.approx(expected, rel=0.01)
-    # >= 2 quadratic elements through the membrane: edges in the fold walls <= t / 2
-    zc = p[1].mean(axis=0)
-    in_fold = np.zeros_like(zc, dtype=bool)
-    for k in range(n):
-        for z0, z1 in profile.fold_zone_z_mm(fau, k + 1):
-            in_fold |= (zc > z0 + 0.2) & (zc < z1 - 0.2)
-    in_fold &= rc > fau.outer_radius_mm - fau.fold_depth_mm - fau.fold_wall_width_mm
-    edges = np.stack([np.linalg.norm(p[:, i] - p[:, (i + 1) % 3], axis=0) for i in range(3)])
-    assert in_fold.sum() > 50
-    assert edges[:, in_fold].max() <= 1.25 * fau.expansion_wall_thickness_mm / 2
+    # >= 2 quadratic elements through the membrane, measured through the wall (not by edge
+    # length: an oblique edge is longer than its depth): no element spans it alone, and every
+    # membrane element's depth extent is <= t / 2 within the mesher's 25 % size tolerance
+    corners = np.moveaxis(p, 2, 0).transpose(0, 2, 1)  # (nel, 3 corners, (r, z))
+    through = membrane.elements_through(membrane.membrane_depths(corners, fae),
+                                        fau.expansion_wall_thickness_mm)
+    assert through["elements"] > 50
+    assert through["spanning_share"] == 0.0
+    assert through["min"] >= 2.0 / 1.25
 
 
 def test_bad_mesh_size_is_rejected_before_meshing():
