@@ -51,7 +51,8 @@ import numpy as np
 from fea.constraints import reactions
 from fea.linear_solver import DirectSolver, LinearSolverError, choose_solver, is_symmetric
 from fea.problem import Problem, Rotation, Solution, StepResult
-from fea.system import Evaluation, System
+from fea.rigid import make_system
+from fea.system import Evaluation
 
 MAX_CUTS = 8
 EASY_ITERATIONS = 4
@@ -103,7 +104,7 @@ class NewtonSolver:
         t0 = time.perf_counter()
         self.problem = problem
         kind = choose_solver(problem.linear_solver)
-        self.system = System(problem)
+        self.system = make_system(problem)
         self.system.keep_surface_data = True  # for the symmetry test of the first tangent
         self.kind = kind
         self.solver: DirectSolver | None = None
@@ -379,7 +380,7 @@ class NewtonSolver:
     def _step_result(self, out: StepOutcome, t: float) -> StepResult:
         s = self.system
         x = out.x
-        u = x[: s.n_u].copy()
+        u = x[: s.basis_u.N].copy()
         ev = out.evaluation
         return StepResult(
             load_factor=t,
@@ -392,6 +393,7 @@ class NewtonSolver:
             ),
             u=u,
             p=x[s.n_u : s.n_u + s.n_p].copy() if s.mixed else None,
+            rigid_bodies=dict(ev.rigid_bodies),
         )
 
 

@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING, Literal
 import numpy as np
 
 from fea.materials import Material
+from fea.rigid_body import RigidBody
 
 if TYPE_CHECKING:  # scikit-fem is imported by the solver itself, so `import fea` stays fast
     import skfem
@@ -101,6 +102,7 @@ class Problem:
     # triangles); tets with curved interior edges pass the patch test exactly only with >= 3
     # (use 5: scikit-fem's 3 and 4 rules have negative weights)
     quadrature_order: int | None = None
+    rigid_bodies: list[RigidBody] = field(default_factory=list)  # fea.rigid_body
 
 
 @dataclass
@@ -113,6 +115,7 @@ class StepResult:
     reactions: dict[str, np.ndarray]  # per constrained boundary: force (N), moment (N*mm)
     u: np.ndarray  # displacement dofs (copy)
     p: np.ndarray | None  # pressure dofs (mixed) or None
+    rigid_bodies: dict = field(default_factory=dict)  # name -> fea.rigid_body.RigidBodyState
 
 
 @dataclass

@@ -95,6 +95,7 @@ class Evaluation:
     volumes: dict[str, float]
     surface_data: np.ndarray | None = None  # the surface terms alone (if keep_surface_data)
     external: np.ndarray | None = None  # f_ext on the u dofs (pressure loads)
+    rigid_bodies: dict = field(default_factory=dict)  # name -> RigidBodyState (fea.rigid)
 
 
 def _elements(mesh: skfem.Mesh) -> tuple[skfem.Element, skfem.Element]:

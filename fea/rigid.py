@@ -1,0 +1,410 @@
+"""Rigid bodies by elimination: the tied nodes' dofs become functions of the body's dofs.
+
+``RigidSystem`` wraps a ``fea.system.System`` and presents the Newton solver the same
+interface with the unknowns ``[u (P2, tied dofs included but derived), q (bodies), p, P]``.
+Per body the unknowns are the translation c and ``psi = l * phi`` with phi the rotation
+vector (R = exp([phi]x), ``fea.rotation``) and l the body's RMS arm, so that the body's
+residual rows are forces (N) like the nodal ones: the force test of the Newton solver then
+weighs them alike. The tied dofs are ``u_i = c + (R - I) a_i`` with a_i = X_i - X_ref
+(``fea.rigid_body``); ``evaluate`` writes them into x in place, so every state the solver
+keeps is exactly rigid on the tied nodes, also after a line search or an extrapolation.
+
+Linearisation (spatial rotation increment delta, R -> exp([delta]x) R, b_i = R a_i):
+
+    dx_i = dc - [b_i]x delta,    d2x_i/(d delta_j d delta_k) = 1/2 (e_j x (e_k x b_i) + ...)
+
+so the body's residual is (sum r_i, sum b_i x r_i) minus its external load and the tangent is
+E^T K E + G with G_rot = 1/2 (M + M^T) - tr(M) I, M = sum r_i b_i^T (the geometric term of
+the rotation's second derivative). In psi the columns and rows are scaled by
+S = J_l(phi) / l (the left Jacobian), which solves exactly the spatial Newton system and keeps
+it symmetric; the psi update is a first-order retraction, so the rate stays quadratic.
+
+Elimination rather than Lagrange multipliers: the multipliers would add 3 unknowns per tied
+node (thousands on a platform face) and make the system a saddle point with zero diagonal
+rows; the elimination removes those dofs, adds 6 per body and keeps the tangent's structure
+(only rows adjacent to a body get dense body columns).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from fea.linear_solver import SparsePattern
+from fea.problem import Problem
+from fea.rigid_body import RigidBody, RigidBodyState
+from fea.rotation import exp_map, left_jacobian, skew
+from fea.system import Evaluation, System
+
+#: body dof indices (into [cx, cy, cz, psi_x, psi_y, psi_z]) and tied displacement
+#: components per analysis
+ACTIVE = {"3d": (0, 1, 2, 3, 4, 5), "plane_strain": (0, 1, 5), "axisymmetric": (1,)}
+TIED_COMPONENTS = {"3d": (0, 1, 2), "plane_strain": (0, 1), "axisymmetric": (1,)}
+MODES = ("free", "fixed", "rotation", "pose")
+
+
+def make_system(problem: Problem) -> System | RigidSystem:
+    """The system of a problem: wrapped by ``RigidSystem`` if it has rigid bodies."""
+    if getattr(problem, "rigid_bodies", None):
+        return RigidSystem(problem)
+    return System(problem)
+
+
+@dataclass
+class _Body:
+    """A validated body with its tied dofs and its place among the unknowns."""
+
+    spec: RigidBody
+    tied: np.ndarray  # inner u dofs tied to the body (sorted)
+    comp: np.ndarray  # component of each tied dof
+    arm: np.ndarray  # (n_tied, 3) a_i = X_i - X_ref of each tied dof's node
+    x_ref: np.ndarray  # (3,)
+    length: float  # l: RMS arm (mm), the scale of psi
+    offset: int  # first wrapper index of its dofs
+    active: tuple[int, ...]  # which of the 6 body dofs are unknowns
+    prescribed: tuple[int, ...]  # active dofs with prescribed values (positions in active)
+
+
+class _Pattern:
+    """The CSR structure of the eliminated tangent (``SparsePattern.block`` works on it)."""
+
+    def __init__(self, row: np.ndarray, col: np.ndarray, n: int) -> None:
+        self.row, self.col, self.n, self.nnz = row, col.astype(np.int32), n, row.size
+
+    block = SparsePattern.block
+
+
+class _Dirichlet:
+    """The inner Dirichlet dofs plus the bodies' prescribed dofs (wrapper numbering)."""
+
+    def __init__(self, inner, body_dofs: np.ndarray, body_values: np.ndarray) -> None:
+        self._inner = inner
+        dofs = np.concatenate([inner.dofs, body_dofs]).astype(np.int64)
+        self._order = np.argsort(dofs, kind="stable")
+        self.dofs = dofs[self._order]
+        self._body_values = body_values
+
+    def values(self, load_factor: float) -> np.ndarray:
+        v = np.concatenate([self._inner.values(load_factor), load_factor * self._body_values])
+        return v[self._order]
+
+
+class RigidSystem:
+    """A ``System`` with rigid bodies eliminated (module doc); the Newton solver's view."""
+
+    def __init__(self, problem: Problem) -> None:
+        inner = self.inner = System(problem)
+        self.problem = problem
+        self.region, self.analysis, self.dim = inner.region, inner.analysis, inner.dim
+        self.basis_u, self.basis_p = inner.basis_u, inner.basis_p
+        self.cell, self.mf, self.mixed = inner.cell, inner.mf, inner.mixed
+        self.formulation, self.n_p, self.vc = inner.formulation, inner.n_p, inner.vc
+        for name in ("p_volume", "ramp"):
+            if hasattr(inner, name):
+                setattr(self, name, getattr(inner, name))
+        self.bodies = self._bodies(problem.rigid_bodies)
+        self.n_q = sum(len(b.active) for b in self.bodies)
+        n_u = inner.n_u
+        self.n_u = n_u + self.n_q
+        self.n = inner.n + self.n_q
+        self.n_vc = inner.n_vc
+        # inner index -> wrapper index
+        self.wmap = np.arange(inner.n)
+        self.wmap[n_u:] += self.n_q
+        self.tied = np.concatenate([b.tied for b in self.bodies])
+        body_dofs, body_values = [], []
+        for b in self.bodies:
+            final = self._final_body_dofs(b)
+            for k in b.prescribed:
+                body_dofs.append(b.offset + k)
+                body_values.append(final[k])
+        self.dirichlet = _Dirichlet(inner.dirichlet, np.array(body_dofs, dtype=np.int64),
+                                    np.array(body_values, dtype=float))
+        free = np.ones(self.n, dtype=bool)
+        free[self.dirichlet.dofs] = False
+        free[self.tied] = False
+        self.free = free
+        self.free_dofs = np.flatnonzero(free)
+        self.free_map = np.full(self.n, -1)
+        self.free_map[free] = np.arange(free.sum())
+        self.con_map = np.full(self.n, -1)
+        self.con_map[self.dirichlet.dofs] = np.arange(self.dirichlet.dofs.size)
+        self._build_pattern()
+        self._target: np.ndarray | None = None
+        self.data_size = self.pattern.nnz
+
+    # -- passthrough -----------------------------------------------------------------------
+    @property
+    def keep_surface_data(self) -> bool:
+        return self.inner.keep_surface_data
+
+    @keep_surface_data.setter
+    def keep_surface_data(self, value: bool) -> None:
+        self.inner.keep_surface_data = value
+
+    def pressures(self, load_factor: float, x: np.ndarray) -> dict[str, float]:
+        return self.inner.pressures(load_factor, self._inner_x(x))
+
+    def reduce_output(self, target: np.ndarray, size: int) -> None:
+        """Return tangents in the layout of ``target`` (see ``System.reduce_output``)."""
+        self._target, self.data_size = target, size + 1
+
+    # -- setup -----------------------------------------------------------------------------
+    def _bodies(self, specs: list[RigidBody]) -> list[_Body]:
+        region, basis = self.region, self.basis_u
+        dim, analysis = self.dim, self.analysis
+        n_inner_u = self.inner.n_u
+        bodies: list[_Body] = []
+        owner = np.full(n_inner_u, -1)
+        con = np.zeros(n_inner_u, dtype=bool)
+        con[self.inner.dirichlet.dofs] = True
+        names: set[str] = set()
+        offset = n_inner_u
+        comps = TIED_COMPONENTS[analysis]
+        for k, rb in enumerate(specs):
+            f = f"rigid_bodies[{k}]"
+            if not isinstance(rb, RigidBody):
+                raise ValueError(f"{f} = {rb!r} is not allowed: a RigidBody")
+            if not rb.name or rb.name in names:
+                raise ValueError(f"{f}.name = {rb.name!r} is not allowed: a unique, non-empty name")
+            names.add(rb.name)
+            if rb.mode not in MODES:
+                raise ValueError(f"{f}.mode = {rb.mode!r} is not allowed: one of {MODES}")
+            if not rb.boundaries:
+                raise ValueError(f"{f}.boundaries = () is not allowed: at least one boundary")
+            vectors = {"reference_point_mm": rb.reference_point_mm,
+                       "rotation_vector_rad": rb.rotation_vector_rad,
+                       "translation_mm": rb.translation_mm, "force_n": rb.force_n,
+                       "moment_nmm": rb.moment_nmm}
+            for key, v in vectors.items():
+                a = np.asarray(v, dtype=float)
+                if a.shape != (3,) or not np.isfinite(a).all():
+                    raise ValueError(f"{f}.{key} = {v!r} is not allowed: 3 finite numbers")
+            active = ACTIVE[analysis]
+            for key in ("rotation_vector_rad", "translation_mm", "force_n", "moment_nmm"):
+                full = np.zeros(6)
+                base = 0 if key in ("translation_mm", "force_n") else 3
+                full[base : base + 3] = vectors[key]
+                unused = [i for i in range(base, base + 3) if i not in active and full[i] != 0]
+                if unused:
+                    raise ValueError(
+                        f"{f}.{key} = {vectors[key]!r} is not allowed in a {analysis} analysis: "
+                        f"only components {[i - base for i in active if base <= i < base + 3]} "
+                        "may be nonzero")
+            dofs = []
+            for name in rb.boundaries:
+                if name not in region.boundaries:
+                    raise ValueError(
+                        f"{f}.boundaries = {list(rb.boundaries)!r} is not allowed: {name!r} is "
+                        f"not a boundary of the region (available: {sorted(region.boundaries)})")
+                facets = np.asarray(region.boundaries[name], dtype=np.int64)
+                if facets.size == 0:
+                    raise ValueError(f"{f}.boundaries: {name!r} has no facets")
+                dofs.append(basis.get_dofs(facets).all())
+            nodes = np.unique(np.concatenate(dofs) // dim)
+            tied = (dim * nodes[:, None] + np.array(comps)[None, :]).ravel()
+            if con[tied].any():
+                raise ValueError(
+                    f"{f}.boundaries = {list(rb.boundaries)!r} is not allowed: some of its "
+                    "tied dofs are also prescribed by a constraint")
+            if (owner[tied] >= 0).any():
+                other = specs[int(owner[tied][owner[tied] >= 0][0])].name
+                raise ValueError(
+                    f"{f}.boundaries = {list(rb.boundaries)!r} is not allowed: it shares nodes "
+                    f"with rigid body {other!r}")
+            owner[tied] = k
+            x_ref = np.asarray(rb.reference_point_mm, dtype=float)
+            X = np.zeros((tied.size, 3))
+            X[:, :dim] = basis.doflocs[:, tied].T
+            arm = X - x_ref
+            if dim == 2:
+                arm[:, 2] = 0.0
+            length = float(np.sqrt(np.mean(np.sum(arm**2, axis=1))))
+            length = length if length > 0.0 else 1.0
+            prescribed = {"free": (), "fixed": tuple(range(len(active))),
+                          "pose": tuple(range(len(active))),
+                          "rotation": tuple(i for i, a in enumerate(active) if a >= 3)}[rb.mode]
+            bodies.append(_Body(rb, tied, tied % dim, arm, x_ref, length, offset, active,
+                                prescribed))
+            offset += len(active)
+        return bodies
+
+    @staticmethod
+    def _final_body_dofs(b: _Body) -> np.ndarray:
+        """The prescribed final values of a body's active dofs (c in mm, psi = l phi)."""
+        full = np.concatenate([np.asarray(b.spec.translation_mm, float),
+                               b.length * np.asarray(b.spec.rotation_vector_rad, float)])
+        if b.spec.mode == "fixed":
+            full[:] = 0.0
+        return full[list(b.active)]
+
+    def _build_pattern(self) -> None:
+        """Structure: the inner pattern without tied rows/columns, plus dense body columns on
+        the rows adjacent to a body, and dense body-body blocks."""
+        inner = self.inner
+        pat = inner.pattern
+        tied_mask = np.zeros(inner.n, dtype=bool)
+        tied_mask[self.tied] = True
+        keep = ~tied_mask[pat.row] & ~tied_mask[pat.col]
+        self._sel_nn = np.flatnonzero(keep)
+        rows_nn = self.wmap[pat.row[self._sel_nn]]
+        cols_nn = self.wmap[pat.col[self._sel_nn]]
+        adjacent = np.unique(pat.row[tied_mask[pat.col] & ~tied_mask[pat.row]])
+        self._adjacent = adjacent  # inner indices of rows coupled to tied dofs
+        q = np.arange(self.inner.n_u, self.inner.n_u + self.n_q)
+        a_w = self.wmap[adjacent]
+        rows = [rows_nn, np.repeat(a_w, q.size), np.tile(q, a_w.size),
+                np.repeat(q, q.size)]
+        cols = [cols_nn, np.tile(q, a_w.size), np.repeat(a_w, q.size), np.tile(q, q.size)]
+        row = np.concatenate(rows).astype(np.int64)
+        col = np.concatenate(cols).astype(np.int64)
+        order = np.lexsort((col, row))
+        inverse = np.empty_like(order)
+        inverse[order] = np.arange(order.size)
+        n_nn, n_aq = rows_nn.size, a_w.size * q.size
+        self._pos_nn = inverse[:n_nn]
+        self._pos_aq = inverse[n_nn : n_nn + n_aq].reshape(a_w.size, q.size)
+        self._pos_qa = inverse[n_nn + n_aq : n_nn + 2 * n_aq].reshape(a_w.size, q.size).T
+        self._pos_qq = inverse[n_nn + 2 * n_aq :].reshape(q.size, q.size)
+        self.pattern = _Pattern(row[order], col[order], self.n)
+        self.indptr = np.concatenate(([0], np.cumsum(np.bincount(row, minlength=self.n))))
+        a_map = np.full(inner.n, -1)
+        a_map[adjacent] = np.arange(adjacent.size)
+        t_map = np.full(inner.n, -1)
+        t_map[self.tied] = np.arange(self.tied.size)
+        self._k_at = pat.block(a_map, t_map)
+        self._k_ta = pat.block(t_map, a_map)  # not K_at^T: follower loads are unsymmetric
+        self._k_tt = pat.block(t_map, t_map)
+
+    # -- kinematics ------------------------------------------------------------------------
+    def body_pose(self, b: _Body, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(c (3,), phi (3,)) of body b in state x."""
+        full = np.zeros(6)
+        full[list(b.active)] = x[b.offset : b.offset + len(b.active)]
+        return full[:3], full[3:] / b.length
+
+    def _inner_x(self, x: np.ndarray) -> np.ndarray:
+        return x[self.wmap]
+
+    def _place(self, x: np.ndarray) -> list[tuple[np.ndarray, np.ndarray]]:
+        """Write the tied dofs of x from the bodies' dofs (in place); per body (b_i, S)."""
+        out = []
+        for b in self.bodies:
+            c, phi = self.body_pose(b, x)
+            R = exp_map(phi)
+            arms = b.arm @ R.T  # b_i = R a_i
+            disp = c + arms - b.arm
+            x[b.tied] = disp[np.arange(b.tied.size), b.comp]
+            S = np.eye(6)
+            S[3:, 3:] = left_jacobian(phi) / b.length
+            out.append((arms, S))
+        return out
+
+    def _jacobian(self, b: _Body, arms: np.ndarray, S: np.ndarray) -> np.ndarray:
+        """d(tied dofs)/d(active body dofs), (n_tied, n_active)."""
+        E = np.zeros((b.tied.size, 6))
+        idx = np.arange(b.tied.size)
+        E[idx, b.comp] = 1.0
+        E[:, 3:] = -skew(arms)[idx, b.comp, :]
+        return (E @ S)[:, list(b.active)]
+
+    # -- evaluation ------------------------------------------------------------------------
+    def evaluate(self, x: np.ndarray, load_factor: float, tangent: bool) -> Evaluation:
+        """Residual and tangent in the eliminated unknowns; writes x's tied dofs (module doc)."""
+        geo = self._place(x)
+        ev = self.inner.evaluate(self._inner_x(x), load_factor, tangent)
+        if not np.isfinite(ev.residual).all():
+            return Evaluation(np.full(self.n, np.nan), None, ev.min_det_f, ev.worst_element,
+                              np.nan, {})
+        r = np.zeros(self.n)
+        r[self.wmap] = ev.residual
+        external = np.zeros(self.n_u)
+        external[: self.inner.n_u] = ev.external
+        jac, geometric, states = [], [], {}
+        load_sq = 0.0
+        for b, (arms, S) in zip(self.bodies, geo, strict=True):
+            J = self._jacobian(b, arms, S)
+            r_t = ev.residual[b.tied]
+            w_ext = load_factor * np.concatenate([np.asarray(b.spec.force_n, float),
+                                                  np.asarray(b.spec.moment_nmm, float)])
+            gen_ext = (S.T @ w_ext)[list(b.active)]
+            sl = slice(b.offset, b.offset + len(b.active))
+            r[sl] = J.T @ r_t - gen_ext
+            external[sl] = gen_ext
+            load_sq += float(w_ext @ w_ext)
+            jac.append(J)
+            if tangent:
+                geometric.append(self._geometric(b, arms, S, r_t, w_ext[3:]))
+            states[b.spec.name] = self._state(b, x, arms, r_t, w_ext)
+        data = None
+        if tangent:
+            data = self._reduce(ev.data, jac, geometric)
+            if self._target is not None:
+                out = np.zeros(self.data_size)
+                out[self._target] = data
+                data = out
+        surface = None
+        if ev.surface_data is not None:
+            moments = [self._geometric(b, arms, S, np.zeros(b.tied.size),
+                                       load_factor * np.asarray(b.spec.moment_nmm, float))
+                       for b, (arms, S) in zip(self.bodies, geo, strict=True)]
+            surface = self._reduce(ev.surface_data, jac, moments)
+        return Evaluation(r, data, ev.min_det_f, ev.worst_element,
+                          float(np.sqrt(ev.external_norm**2 + load_sq)), ev.volumes,
+                          surface, external, rigid_bodies=states)
+
+    def _geometric(self, b: _Body, arms: np.ndarray, S: np.ndarray, r_t: np.ndarray,
+                   moment: np.ndarray) -> np.ndarray:
+        """S^T G S on the active dofs: G_rot = 1/2 (M + M^T) - tr(M) I, M = sum r_i b_i^T,
+        minus 1/2 [m]x for the external moment m (fixed in space, so not conservative)."""
+        M = np.zeros((3, 3))
+        np.add.at(M, b.comp, r_t[:, None] * arms)  # row = force component, col = arm
+        G = np.zeros((6, 6))
+        G[3:, 3:] = 0.5 * (M + M.T) - np.trace(M) * np.eye(3) - 0.5 * skew(moment)
+        act = list(b.active)
+        return (S.T @ G @ S)[np.ix_(act, act)]
+
+    def _reduce(self, data: np.ndarray, jac: list[np.ndarray],
+                geometric: list[np.ndarray] | None) -> np.ndarray:
+        """Eliminated tangent data in ``self.pattern``'s layout from the inner full data."""
+        out = np.zeros(self.pattern.nnz)
+        out[self._pos_nn] = data[self._sel_nn]
+        B = np.zeros((self.tied.size, self.n_q))
+        t0 = 0
+        for b, J in zip(self.bodies, jac, strict=True):
+            q0 = b.offset - self.inner.n_u
+            B[t0 : t0 + b.tied.size, q0 : q0 + J.shape[1]] = J
+            t0 += b.tied.size
+        k_aq = self._k_at.matrix(data) @ B  # (adjacent, n_q)
+        out[self._pos_aq] = k_aq
+        out[self._pos_qa] = (self._k_ta.matrix(data).T @ B).T
+        k_qq = B.T @ (self._k_tt.matrix(data) @ B)
+        if geometric is not None:
+            for b, G in zip(self.bodies, geometric, strict=True):
+                q0 = b.offset - self.inner.n_u
+                k_qq[q0 : q0 + G.shape[0], q0 : q0 + G.shape[0]] += G
+        out[self._pos_qq] = k_qq
+        return out
+
+    def matrix(self, data: np.ndarray):
+        """The whole eliminated tangent as CSR (for tests and diagnostics)."""
+        import scipy.sparse as sp
+
+        m = sp.csr_matrix((data[: self.pattern.nnz], self.pattern.col, self.indptr),
+                          shape=(self.n, self.n))
+        return m
+
+    def _state(self, b: _Body, x: np.ndarray, arms: np.ndarray, r_t: np.ndarray,
+               w_ext: np.ndarray) -> RigidBodyState:
+        c, phi = self.body_pose(b, x)
+        f = np.zeros((b.tied.size, 3))
+        f[np.arange(b.tied.size), b.comp] = r_t
+        # per node: the tied dofs of one node share its arm
+        force = f.sum(axis=0) - w_ext[:3]
+        # a node's tied dofs share its arm, so the per-dof cross products sum to its moment
+        moment = np.cross(arms, f).sum(axis=0) - w_ext[3:]
+        if self.analysis == "axisymmetric":
+            moment = np.zeros(3)
+        R = exp_map(phi)
+        return RigidBodyState(c.copy(), R, phi.copy(), b.x_ref + c, force, moment)
