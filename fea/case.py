@@ -47,6 +47,7 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
+from fea.case_rigid import RigidBodySpec
 from fea.materials import LinearElasticMaterial, Material, YeohMaterial
 
 GeometryKind = Literal["thick_cylinder", "thick_sphere", "block", "mesh"]
@@ -215,6 +216,7 @@ class Case(_Strict):
     constraint: list[Annotated[FixedConstraint | RotationConstraint, Field(discriminator="kind")]]
     solver: SolverSpec = SolverSpec()
     output: OutputSpec = OutputSpec()
+    rigid_body: list[RigidBodySpec] = []  # fea.case_rigid
     base_dir: str = "."
 
     @model_validator(mode="after")
@@ -338,7 +340,9 @@ def _explain(exc: ValidationError) -> str:
     """One line naming the key, its value and what is allowed (the first error)."""
     err = exc.errors()[0]
     loc = [str(p) for p in err["loc"] if not str(p).startswith(("function-after", "tagged-"))]
-    loc = [p for p in loc if p not in ("fixed", "rotation")]
+    # the constraint union's tags (not a rigid body's ``rotation`` key)
+    loc = [p for i, p in enumerate(loc)
+           if not (p in ("fixed", "rotation") and i >= 2 and loc[i - 2] == "constraint")]
     ctx = err.get("ctx") or {}
     cause = ctx.get("error")
     if isinstance(cause, _KeyError):

@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 
 from fea.case import COMPONENTS, Case, build_materials
+from fea.case_rigid import rigid_step_fields
 from fea.problem import Fixed, Pressure, Problem, Region, Rotation, Solution
 
 #: Closed-form shape of each built-in geometry with one.
@@ -109,6 +110,7 @@ def build_problem(case: Case, region: Region) -> Problem:
         max_newton_iterations=case.solver.max_newton_iterations,
         tolerance=case.solver.tolerance,
         linear_solver=case.solver.linear_solver,
+        rigid_bodies=[rb.to_core() for rb in case.rigid_body],
     )
 
 
@@ -136,6 +138,7 @@ def _yeoh_coefficients(case: Case, problem: Problem):
 def step_rows(case: Case, solution: Solution) -> list[dict[str, Any]]:
     """One JSON-ready row per converged step (kPa, mm, N at this edge)."""
     kind = case.geometry.kind
+    analysis = solution.problem.region.analysis
     rows = []
     for step in solution.steps:
         row: dict[str, Any] = {
@@ -163,6 +166,7 @@ def step_rows(case: Case, solution: Solution) -> list[dict[str, Any]]:
             row["stretch"] = 1.0 + step.load_factor * (case.load.stretch - 1.0)
             row["nominal_stress_kpa"] = force / area * 1000.0
         row["reactions"] = {k: np.asarray(v).tolist() for k, v in step.reactions.items()}
+        row.update(rigid_step_fields(step.rigid_bodies, analysis, case.rigid_body))
         rows.append(row)
     return rows
 
