@@ -241,37 +241,56 @@ class RigidSystem:
 
     def _build_pattern(self) -> None:
         """Structure: the inner pattern without tied rows/columns, plus dense body columns on
-        the rows adjacent to a body, and dense body-body blocks."""
+        the rows adjacent to a body, and dense body-body blocks. Built in O(nnz) from the
+        inner CSR (its rows are sorted and ``wmap`` keeps the order; the body columns sit
+        between the u and the p columns)."""
         inner = self.inner
         pat = inner.pattern
-        tied_mask = np.zeros(inner.n, dtype=bool)
-        tied_mask[self.tied] = True
-        keep = ~tied_mask[pat.row] & ~tied_mask[pat.col]
+        n_in, nu_in, n_q = inner.n, inner.n_u, self.n_q
+        tied = np.zeros(n_in, dtype=bool)
+        tied[self.tied] = True
+        row, col = pat.row, pat.col
+        keep = ~tied[row]
+        keep &= ~tied[col]
         self._sel_nn = np.flatnonzero(keep)
-        rows_nn = self.wmap[pat.row[self._sel_nn]]
-        cols_nn = self.wmap[pat.col[self._sel_nn]]
-        adjacent = np.unique(pat.row[tied_mask[pat.col] & ~tied_mask[pat.row]])
-        self._adjacent = adjacent  # inner indices of rows coupled to tied dofs
-        q = np.arange(self.inner.n_u, self.inner.n_u + self.n_q)
-        a_w = self.wmap[adjacent]
-        rows = [rows_nn, np.repeat(a_w, q.size), np.tile(q, a_w.size),
-                np.repeat(q, q.size)]
-        cols = [cols_nn, np.tile(q, a_w.size), np.repeat(a_w, q.size), np.tile(q, q.size)]
-        row = np.concatenate(rows).astype(np.int64)
-        col = np.concatenate(cols).astype(np.int64)
-        order = np.lexsort((col, row))
-        inverse = np.empty_like(order)
-        inverse[order] = np.arange(order.size)
-        n_nn, n_aq = rows_nn.size, a_w.size * q.size
-        self._pos_nn = inverse[:n_nn]
-        self._pos_aq = inverse[n_nn : n_nn + n_aq].reshape(a_w.size, q.size)
-        self._pos_qa = inverse[n_nn + n_aq : n_nn + 2 * n_aq].reshape(a_w.size, q.size).T
-        self._pos_qq = inverse[n_nn + 2 * n_aq :].reshape(q.size, q.size)
-        self.pattern = _Pattern(row[order], col[order], self.n)
-        self.indptr = np.concatenate(([0], np.cumsum(np.bincount(row, minlength=self.n))))
-        a_map = np.full(inner.n, -1)
+        del keep
+        k_row = row[self._sel_nn]
+        k_col = col[self._sel_nn]
+        adj = np.zeros(n_in, dtype=bool)
+        adj[row[tied[col] & ~tied[row]]] = True
+        adjacent = np.flatnonzero(adj)
+        self._adjacent = adjacent
+        count_nn = np.bincount(k_row, minlength=n_in)
+        before_q = np.bincount(k_row[k_col < nu_in], minlength=n_in)  # u columns per row
+        counts = np.zeros(self.n, dtype=np.int64)
+        counts[self.wmap] = count_nn + n_q * adj
+        q_rows = np.arange(nu_in, nu_in + n_q)
+        counts[q_rows] = adjacent.size + n_q
+        indptr = np.concatenate(([0], np.cumsum(counts)))
+        nnz = int(indptr[-1])
+        first = np.concatenate(([0], np.cumsum(count_nn)))[:-1]  # first kept entry per row
+        rank = np.arange(k_row.size) - first[k_row]
+        pos_nn = indptr[self.wmap[k_row]] + rank + n_q * (adj[k_row] & (k_col >= nu_in))
+        w_col = np.empty(nnz, dtype=np.int32)
+        w_col[pos_nn] = self.wmap[k_col]
+        self._pos_nn = pos_nn
+        del rank, k_row, k_col, first
+        j = np.arange(n_q)
+        pos_aq = indptr[self.wmap[adjacent]][:, None] + before_q[adjacent][:, None] + j
+        w_col[pos_aq] = q_rows[None, :]
+        adj_u = int(np.count_nonzero(adjacent < nu_in))
+        k = np.arange(adjacent.size)
+        pos_qa = indptr[q_rows][:, None] + k[None, :] + n_q * (adjacent >= nu_in)[None, :]
+        w_col[pos_qa] = self.wmap[adjacent][None, :]
+        pos_qq = indptr[q_rows][:, None] + adj_u + j[None, :]
+        w_col[pos_qq] = q_rows[None, :]
+        self._pos_aq, self._pos_qa, self._pos_qq = pos_aq, pos_qa, pos_qq
+        w_row = np.repeat(np.arange(self.n, dtype=np.int64), counts)
+        self.pattern = _Pattern(w_row, w_col, self.n)
+        self.indptr = indptr
+        a_map = np.full(n_in, -1)
         a_map[adjacent] = np.arange(adjacent.size)
-        t_map = np.full(inner.n, -1)
+        t_map = np.full(n_in, -1)
         t_map[self.tied] = np.arange(self.tied.size)
         self._k_at = pat.block(a_map, t_map)
         self._k_ta = pat.block(t_map, a_map)  # not K_at^T: follower loads are unsymmetric
