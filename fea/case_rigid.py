@@ -158,8 +158,8 @@ def state_row(state: RigidBodyState) -> dict[str, Any]:
     }
 
 
-def rigid_step_fields(states: dict[str, RigidBodyState], analysis: str,
-                      specs: list[RigidBodySpec], top: str = "top") -> dict[str, Any]:
+def rigid_step_fields(states: dict[str, RigidBodyState], specs: list[RigidBodySpec],
+                      top: str = "top") -> dict[str, Any]:
     """The step row's ``rigid_bodies`` table, and ``elongation_mm`` (with its source) from
     the axial translation of the first body tied to the boundary ``top``."""
     if not states:
@@ -167,7 +167,8 @@ def rigid_step_fields(states: dict[str, RigidBodyState], analysis: str,
     out: dict[str, Any] = {"rigid_bodies": {k: state_row(v) for k, v in states.items()}}
     for spec in specs:
         if top in spec.boundary_names and spec.name in states:
-            out["elongation_mm"] = float(states[spec.name].translation_mm[AXIAL[analysis]])
+            state = states[spec.name]
+            out["elongation_mm"] = float(state.translation_mm[AXIAL[state.analysis]])
             out["elongation_source"] = f"rigid_body:{spec.name}"
             break
     return out

@@ -371,7 +371,7 @@ class RigidSystem:
             surface = self._reduce(ev.surface_data, jac, moments)
         return Evaluation(r, data, ev.min_det_f, ev.worst_element,
                           float(np.sqrt(ev.external_norm**2 + load_sq)), ev.volumes,
-                          surface, external, rigid_bodies=states)
+                          surface, external, rigid_bodies=states, max_det_f=ev.max_det_f)
 
     def _geometric(self, b: _Body, arms: np.ndarray, S: np.ndarray, r_t: np.ndarray,
                    moment: np.ndarray) -> np.ndarray:
@@ -426,4 +426,5 @@ class RigidSystem:
         if self.analysis == "axisymmetric":
             moment = np.zeros(3)
         R = exp_map(phi)
-        return RigidBodyState(c.copy(), R, phi.copy(), b.x_ref + c, force, moment)
+        return RigidBodyState(c.copy(), R, phi.copy(), b.x_ref + c, force, moment,
+                              self.analysis)

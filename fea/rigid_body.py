@@ -59,3 +59,4 @@ class RigidBodyState:
     reference_point_mm: np.ndarray  # (3,) displaced reference point X_ref + c
     force_n: np.ndarray  # (3,)
     moment_nmm: np.ndarray  # (3,)
+    analysis: str = "3d"  # of the region: which translation component is axial

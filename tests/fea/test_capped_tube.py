@@ -16,9 +16,12 @@ from scipy.integrate import quad
 
 from fea.closed_form import YeohCoefficients
 from fea.closed_form_tube import closed_tube, pressure_at
+from fea.job import Job
 from fea.materials import YeohMaterial
-from fea.problem import Fixed, Pressure, Problem, Region, enclosed_volume, solve
+from fea.pressure import enclosed_volume
+from fea.problem import Fixed, Pressure, Problem, Region
 from fea.rigid_body import RigidBody
+from fea.solve import solve
 from tests.fea._core_meshes import tag_facets
 
 A, B, L = 5.0, 10.0, 10.0
@@ -85,8 +88,8 @@ def test_rivlin_axial_force_by_direct_integration():
 def _solve(body: RigidBody, p: float):
     region = _tube()
     problem = Problem(region, {"*": MATERIAL}, [Fixed("bottom", (1,))], [Pressure("inner", p)],
-                      steps=4, rigid_bodies=[body])
-    sol = solve(problem, progress=False)
+                      rigid_bodies=[body])
+    sol = solve(problem, Job(steps=4))
     assert sol.converged, sol.message
     return sol, region
 
@@ -99,7 +102,7 @@ def test_prescribed_cap_reaction_balances_the_cap_pressure(p):
                      translation_mm=(0.0, (ref.axial_stretch - 1.0) * L, 0.0))
     sol, region = _solve(body, p)
     last = sol.steps[-1]
-    state = last.rigid_bodies["cap"]
+    state = last.extra["rigid_bodies"]["cap"]
     V = enclosed_volume(region, "inner", last.u, sol.basis_u)
     a = math.sqrt(V / (math.pi * ref.axial_stretch * L))
     assert a / A == pytest.approx(ref.inner_stretch, rel=1e-5)
@@ -116,7 +119,7 @@ def test_free_cap_under_the_cap_load_reaches_rivlin_stretch():
                      force_n=(0.0, ref.axial_force_n, 0.0))
     sol, region = _solve(body, p)
     last = sol.steps[-1]
-    state = last.rigid_bodies["cap"]
+    state = last.extra["rigid_bodies"]["cap"]
     lam_z = 1.0 + state.translation_mm[1] / L
     assert lam_z - 1.0 == pytest.approx(ref.axial_stretch - 1.0, rel=1e-3)
     V = enclosed_volume(region, "inner", last.u, sol.basis_u)

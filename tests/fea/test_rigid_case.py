@@ -6,15 +6,15 @@ import math
 import numpy as np
 import pytest
 
-from fea.case import parse_case
 from fea.case_rigid import state_row
 from fea.closed_form import YeohCoefficients
 from fea.closed_form_tube import closed_tube
-from fea.problem import solve
 from fea.rigid_body import RigidBodyState
 from fea.rotation import exp_map, tilt_rotation
-from fea.run import build_problem, step_rows
+from fea.run import build_job, build_problem, step_row
+from fea.solve import solve
 from tests.fea.test_capped_tube import A, B, L, _tube
+from validation.cli.fea import case_from_dict as parse_case
 
 BASE = {
     "geometry": {"kind": "mesh", "file": "tube.msh", "analysis": "axisymmetric"},
@@ -29,25 +29,25 @@ def _case(*bodies):
 
 
 @pytest.mark.parametrize("body, message", [
-    ({"name": "cap", "mode": "free"}, "rigid_body.0.boundaries = None is not allowed: give "
+    ({"name": "cap", "mode": "free"}, "rigid_body[0].boundaries = None is not allowed: give "
                                       "exactly one of boundary and boundaries"),
     ({"name": "cap", "boundary": "top", "boundaries": ["top"]}, "exactly one of boundary"),
     ({"name": "cap", "boundary": "top", "mode": "rotation"},
-     "rigid_body.0.rotation = None is not allowed: required for mode = 'rotation'"),
-    ({"name": "cap", "boundary": "top", "mode": "pose"}, "rigid_body.0.pose"),
+     "rigid_body[0].rotation = None is not allowed: required for mode = 'rotation'"),
+    ({"name": "cap", "boundary": "top", "mode": "pose"}, "rigid_body[0].pose"),
     ({"name": "cap", "boundary": "top", "mode": "free", "pose": {"alpha_deg": 10}},
-     "rigid_body.0.pose = {...} is not allowed: only for mode = 'pose'"),
+     "rigid_body[0].pose = {'alpha_deg': 10} is not allowed: only for mode = 'pose'"),
     ({"name": "cap", "boundary": "top", "mode": "fixed", "force_n": [0, 1, 0]},
-     "rigid_body.0.force_n"),
-    ({"name": "cap", "boundary": "top", "mode": "spin"}, "rigid_body.0.mode = 'spin'"),
+     "rigid_body[0].force_n"),
+    ({"name": "cap", "boundary": "top", "mode": "spin"}, "rigid_body[0].mode = 'spin'"),
     ({"name": "cap", "boundary": "top", "reference_point_mm": [0, 1]},
-     "rigid_body.0.reference_point_mm"),
+     "rigid_body[0].reference_point_mm"),
     ({"name": "cap", "boundary": "top", "mode": "rotation",
-      "rotation": {"axis": [0, 0, 0], "angle_deg": 10}}, "rigid_body.0.rotation.axis"),
+      "rotation": {"axis": [0, 0, 0], "angle_deg": 10}}, "rigid_body[0].rotation.axis"),
     ({"name": "cap", "boundary": "top", "mode": "pose", "pose": {"alpha_deg": 190}},
-     "rigid_body.0.pose.alpha_deg = 190 is not allowed: must be <= 180"),
+     "rigid_body[0].pose.alpha_deg = 190 is not allowed: must be <= 180"),
     ({"name": "cap", "boundary": "top", "colour": "red"},
-     "rigid_body.0.colour is not allowed: unknown key"),
+     "rigid_body[0].colour is not allowed: unknown key"),
 ])
 def test_bad_tables_name_the_key(body, message):
     with pytest.raises(ValueError) as err:
@@ -91,10 +91,9 @@ def test_rigid_top_gives_the_elongation_of_a_capped_tube():
     case = _case({"name": "cap", "boundary": "top", "reference_point_mm": [0, L, 0],
                   "force_n": [0, ref.axial_force_n, 0]})
     region = _tube()
-    solution = solve(build_problem(case, region), progress=False)
+    solution = solve(build_problem(case, region), build_job(case, None))
     assert solution.converged, solution.message
-    rows = step_rows(case, solution)
-    last = rows[-1]
+    last = step_row(case, solution.steps[-1])
     assert last["elongation_source"] == "rigid_body:cap"
     assert last["elongation_mm"] == pytest.approx((ref.axial_stretch - 1.0) * L, rel=1e-3)
     cap = last["rigid_bodies"]["cap"]

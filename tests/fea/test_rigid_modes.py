@@ -4,18 +4,19 @@ paths: ``fea.constraints``), and bad bodies rejected naming the field before any
 import numpy as np
 import pytest
 
+from fea.job import Job
 from fea.materials import YeohMaterial
-from fea.problem import Fixed, Pressure, Problem, Rotation, solve
+from fea.problem import Fixed, Pressure, Problem, Rotation
 from fea.rigid_body import RigidBody
+from fea.solve import solve
 from tests.fea._core_meshes import box_region
 
 MATERIAL = YeohMaterial(0.011, 0.0002, 0.0)
 
 
 def _solve(constraints, bodies, loads):
-    problem = Problem(box_region(2), {"*": MATERIAL}, constraints, loads, steps=3,
-                      rigid_bodies=bodies)
-    sol = solve(problem, progress=False)
+    problem = Problem(box_region(2), {"*": MATERIAL}, constraints, loads, rigid_bodies=bodies)
+    sol = solve(problem, Job(steps=3))
     assert sol.converged, sol.message
     return sol.steps[-1]
 
@@ -25,7 +26,7 @@ def test_fixed_body_equals_a_clamped_face():
     clamped = _solve([Fixed("z0", (0, 1, 2))], [], load)
     body = _solve([], [RigidBody("base", ("z0",), (0.0, 0.0, 0.0), "fixed")], load)
     assert np.allclose(body.u, clamped.u, atol=1e-9 * np.abs(clamped.u).max())
-    state = body.rigid_bodies["base"]
+    state = body.extra["rigid_bodies"]["base"]
     assert np.allclose(state.force_n, clamped.reactions["z0"][:3], rtol=1e-6, atol=1e-12)
     # Fixed reports the moment about the origin, the body about its reference point (0)
     assert np.allclose(state.moment_nmm, clamped.reactions["z0"][3:], rtol=1e-6, atol=1e-12)
@@ -39,7 +40,7 @@ def test_pose_body_equals_a_rotation_constraint():
                      rotation_vector_rad=tuple(angle * np.asarray(axis)))
     posed = _solve([Fixed("z0", (0, 1, 2))], [body], [])
     assert np.allclose(posed.u, rotated.u, atol=1e-9)
-    state = posed.rigid_bodies["top"]
+    state = posed.extra["rigid_bodies"]["top"]
     assert np.allclose(state.force_n, rotated.reactions["z1"][:3], rtol=1e-6, atol=1e-10)
     assert np.allclose(state.moment_nmm, rotated.reactions["z1"][3:], rtol=1e-6, atol=1e-10)
     assert np.linalg.norm(state.moment_nmm) > 1e-4  # a real bending moment, not zero
@@ -51,7 +52,7 @@ def test_rotation_mode_leaves_the_translation_free():
     body = RigidBody("top", ("z1",), (0.5, 0.5, 1.0), "rotation",
                      rotation_vector_rad=(0.0, np.deg2rad(15.0), 0.0))
     last = _solve([Fixed("z0", (0, 1, 2))], [body], [])
-    state = last.rigid_bodies["top"]
+    state = last.extra["rigid_bodies"]["top"]
     assert np.linalg.norm(state.force_n) < 1e-7 * np.linalg.norm(state.moment_nmm)
     assert abs(state.moment_nmm[1]) > 1e-4
     assert np.allclose(state.rotation[:, 2], [np.sin(np.deg2rad(15.0)), 0.0,
@@ -69,7 +70,7 @@ def test_bad_bodies_are_rejected_naming_the_field(body, message):
     problem = Problem(box_region(1), {"*": MATERIAL}, [Fixed("z0", (2,))],
                       rigid_bodies=[body])
     with pytest.raises(ValueError) as err:
-        solve(problem, progress=False)
+        solve(problem)
     assert message in str(err.value)
 
 
@@ -77,5 +78,4 @@ def test_two_dimensional_bodies_reject_out_of_plane_motion():
     region = box_region(1, dim=2, analysis="plane_strain")
     body = RigidBody("b", ("y1",), mode="pose", rotation_vector_rad=(0.1, 0.0, 0.0))
     with pytest.raises(ValueError, match=r"rigid_bodies\[0\].rotation_vector_rad"):
-        solve(Problem(region, {"*": MATERIAL}, [Fixed("y0", (0, 1))], rigid_bodies=[body]),
-              progress=False)
+        solve(Problem(region, {"*": MATERIAL}, [Fixed("y0", (0, 1))], rigid_bodies=[body]))

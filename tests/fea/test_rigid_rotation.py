@@ -7,8 +7,9 @@ import pytest
 
 from fea.constitution import invariants
 from fea.forms import deformation_gradient
+from fea.job import Job
 from fea.materials import YeohMaterial
-from fea.problem import Problem, solve
+from fea.problem import Problem
 from fea.rigid_body import RigidBody
 from fea.rotation import (
     axis_angle,
@@ -19,6 +20,7 @@ from fea.rotation import (
     tilt_angles,
     tilt_rotation,
 )
+from fea.solve import solve
 from fea.system import System
 from model.pose import platform_pose
 from tests.fea._core_meshes import box_region
@@ -78,8 +80,8 @@ def test_rigid_rotation_of_an_unloaded_block():
     body = RigidBody("base", ("z0",), tuple(x_ref), "pose", rotation_vector_rad=tuple(phi),
                      translation_mm=tuple(c))
     material = YeohMaterial(0.011, 0.0002, 0.0)
-    problem = Problem(region, {"*": material}, steps=3, rigid_bodies=[body])
-    sol = solve(problem, progress=False)
+    problem = Problem(region, {"*": material}, rigid_bodies=[body])
+    sol = solve(problem, Job(steps=3))
     assert sol.converged, sol.message
     last = sol.steps[-1]
     R = exp_map(phi)
@@ -90,7 +92,7 @@ def test_rigid_rotation_of_an_unloaded_block():
     C = np.einsum("eqki,eqkj->eqij", F, F)
     assert np.allclose(C, np.eye(3), atol=1e-9)
     assert np.allclose(invariants(F)[0], 1.0, atol=1e-9)
-    state = last.rigid_bodies["base"]
+    state = last.extra["rigid_bodies"]["base"]
     assert np.allclose(state.rotation, R, atol=1e-14)
     assert np.allclose(state.translation_mm, c, atol=1e-14)
     scale = 2 * material.c10_mpa * 1.0  # shear modulus * face area: the load scale
