@@ -8,6 +8,7 @@
     # mode = "rotation": rotation = {axis = [0, 1, 0], angle_deg = 15}   (translation free)
     # mode = "pose":     pose = {alpha_deg = 15, theta_deg = 90, translation_mm = [0, 0, 0]}
     # free / rotation: optional external load force_n = [...], moment_nmm = [...]
+    # axisymmetric: sliding = true ties only u_z (a frictionless plate; default bonded, u_r = 0)
 
 ``pose`` uses the model's tilt convention R = Rz(theta) Ry(alpha) Rz(-theta) (tilt alpha of
 the body's z axis towards azimuth theta). Angles are in degrees here and radians in the core
@@ -70,6 +71,7 @@ class RigidBodySpec(_Strict):
     pose: Annotated[PoseTable | None, Field(validate_default=True)] = None
     force_n: Annotated[Vector | None, Field(validate_default=True)] = None
     moment_nmm: Annotated[Vector | None, Field(validate_default=True)] = None
+    sliding: Annotated[bool, Field(strict=True)] = False  # axisymmetric: u_r free
 
     @field_validator("boundaries")
     @classmethod
@@ -134,6 +136,7 @@ class RigidBodySpec(_Strict):
             translation_mm=tuple(float(v) for v in translation),
             force_n=tuple(self.force_n) if self.force_n is not None else zero,
             moment_nmm=tuple(self.moment_nmm) if self.moment_nmm is not None else zero,
+            sliding=self.sliding,
         )
 
 

@@ -40,7 +40,7 @@ from fea.system import Evaluation, System
 #: body dof indices (into [cx, cy, cz, psi_x, psi_y, psi_z]) and tied displacement
 #: components per analysis
 ACTIVE = {"3d": (0, 1, 2, 3, 4, 5), "plane_strain": (0, 1, 5), "axisymmetric": (1,)}
-TIED_COMPONENTS = {"3d": (0, 1, 2), "plane_strain": (0, 1), "axisymmetric": (1,)}
+TIED_COMPONENTS = {"3d": (0, 1, 2), "plane_strain": (0, 1), "axisymmetric": (0, 1)}
 MODES = ("free", "fixed", "rotation", "pose")
 
 
@@ -159,9 +159,11 @@ class RigidSystem:
         owner = np.full(n_inner_u, -1)
         con = np.zeros(n_inner_u, dtype=bool)
         con[self.inner.dirichlet.dofs] = True
+        # dofs a constraint holds at zero throughout (may coincide with a body's u_r = 0)
+        held_zero = np.zeros(n_inner_u, dtype=bool)
+        held_zero[self.inner.dirichlet.dofs] = self.inner.dirichlet.values(1.0) == 0.0
         names: set[str] = set()
         offset = n_inner_u
-        comps = TIED_COMPONENTS[analysis]
         for k, rb in enumerate(specs):
             f = f"rigid_bodies[{k}]"
             if not isinstance(rb, RigidBody):
@@ -173,6 +175,9 @@ class RigidSystem:
                 raise ValueError(f"{f}.mode = {rb.mode!r} is not allowed: one of {MODES}")
             if not rb.boundaries:
                 raise ValueError(f"{f}.boundaries = () is not allowed: at least one boundary")
+            if rb.sliding and analysis != "axisymmetric":
+                raise ValueError(f"{f}.sliding = True is not allowed: axisymmetric bodies only")
+            comps = (1,) if rb.sliding else TIED_COMPONENTS[analysis]
             vectors = {"reference_point_mm": rb.reference_point_mm,
                        "rotation_vector_rad": rb.rotation_vector_rad,
                        "translation_mm": rb.translation_mm, "force_n": rb.force_n,
@@ -204,6 +209,8 @@ class RigidSystem:
                 dofs.append(basis.get_dofs(facets).all())
             nodes = np.unique(np.concatenate(dofs) // dim)
             tied = (dim * nodes[:, None] + np.array(comps)[None, :]).ravel()
+            if analysis == "axisymmetric":  # the body holds u_r = 0 as a zero Fixed does
+                tied = tied[~((tied % dim == 0) & held_zero[tied])]
             if con[tied].any():
                 raise ValueError(
                     f"{f}.boundaries = {list(rb.boundaries)!r} is not allowed: some of its "

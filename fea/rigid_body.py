@@ -7,9 +7,9 @@ and a rotation R about a reference point X_ref, exactly for large rotations:
 
 Coordinates are the mesh's (axisymmetric: x = r, y = z). 3D bodies have 6 degrees of freedom;
 plane-strain bodies the in-plane translation and the rotation about z (3); axisymmetric bodies
-only the axial translation (1), and they tie only the axial displacement of their nodes (the
-radial one stays free: a frictionless plate; add a ``Fixed`` radial constraint for a bonded
-one). The solver (``fea.rigid``) eliminates the tied dofs in favour of the body's.
+only the axial translation (1): their nodes keep u_r = 0 (a bonded plate, as a 3D body moving
+along its axis), or, with ``sliding``, only their axial displacement is tied (a frictionless
+plate). The solver (``fea.rigid``) eliminates the tied dofs in favour of the body's.
 
 Modes: ``free`` (pose unknown, loaded by ``force_n`` / ``moment_nmm``), ``fixed`` (c = 0,
 R = I), ``rotation`` (R prescribed, translation free), ``pose`` (R and c prescribed).
@@ -40,6 +40,7 @@ class RigidBody:
     translation_mm: Vector3 = (0.0, 0.0, 0.0)  # final translation (pose)
     force_n: Vector3 = (0.0, 0.0, 0.0)  # external load on the free dofs (free, rotation)
     moment_nmm: Vector3 = (0.0, 0.0, 0.0)  # about the reference point
+    sliding: bool = False  # axisymmetric only: u_r of the tied nodes stays free
 
 
 @dataclass

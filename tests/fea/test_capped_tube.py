@@ -2,8 +2,9 @@
 closed-end solution (``fea.closed_form_tube``), and that solution against its own limits.
 
 The FE model is axisymmetric: the wall A <= r <= B, 0 <= z <= L on a roller (u_z = 0) at
-z = 0, its end z = L tied to a rigid cap (axisymmetric rigid bodies tie the axial
-displacement: a frictionless plate, so the state is the uniform one of the closed form).
+z = 0, its end z = L tied to a rigid cap that slides radially (``sliding``: only the axial
+displacement is tied, a frictionless plate), so the state is the uniform one of the closed
+form.
 The cavity's deformed radius comes from its volume, a = sqrt(V / (pi lambda_z L)).
 """
 
@@ -99,7 +100,7 @@ def test_prescribed_cap_reaction_balances_the_cap_pressure(p):
     """Cap held at Rivlin's lambda_z: its reaction is p pi a^2 with the FE a, and a matches."""
     ref = closed_tube(p, COEF, A, B)
     body = RigidBody("cap", ("top",), (0.0, L, 0.0), "pose",
-                     translation_mm=(0.0, (ref.axial_stretch - 1.0) * L, 0.0))
+                     translation_mm=(0.0, (ref.axial_stretch - 1.0) * L, 0.0), sliding=True)
     sol, region = _solve(body, p)
     last = sol.steps[-1]
     state = last.extra["rigid_bodies"]["cap"]
@@ -116,7 +117,7 @@ def test_free_cap_under_the_cap_load_reaches_rivlin_stretch():
     p = 0.01
     ref = closed_tube(p, COEF, A, B)
     body = RigidBody("cap", ("top",), (0.0, L, 0.0), "free",
-                     force_n=(0.0, ref.axial_force_n, 0.0))
+                     force_n=(0.0, ref.axial_force_n, 0.0), sliding=True)
     sol, region = _solve(body, p)
     last = sol.steps[-1]
     state = last.extra["rigid_bodies"]["cap"]
@@ -129,3 +130,19 @@ def test_free_cap_under_the_cap_load_reaches_rivlin_stretch():
     top = np.unique(sol.basis_u.get_dofs(region.boundaries["top"]).all())
     uz = last.u[top[top % 2 == 1]]
     assert np.ptp(uz) < 1e-12 * L
+
+
+def test_bonded_cap_holds_the_tube_end_radially():
+    """Without ``sliding`` the cap is bonded (u_r = 0 on its nodes, as a 3D rigid body moving
+    along the axis): the end cannot expand while the wall away from it does."""
+    p = 0.01
+    ref = closed_tube(p, COEF, A, B)
+    body = RigidBody("cap", ("top",), (0.0, L, 0.0), "free",
+                     force_n=(0.0, ref.axial_force_n, 0.0))
+    sol, region = _solve(body, p)
+    last = sol.steps[-1]
+    top = np.unique(sol.basis_u.get_dofs(region.boundaries["top"]).all())
+    assert np.all(last.u[top[top % 2 == 0]] == 0.0)
+    assert last.extra["rigid_bodies"]["cap"].translation_mm[1] > 0.0
+    ratio = enclosed_volume(region, "inner", last.u, sol.basis_u) / (math.pi * A * A * L)
+    assert ratio > 1.5  # the wall inflated (Rivlin: lambda_a^2 lambda_z = 2.56)

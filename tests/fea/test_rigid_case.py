@@ -89,7 +89,7 @@ def test_rigid_top_gives_the_elongation_of_a_capped_tube():
     p = 0.01
     ref = closed_tube(p, YeohCoefficients(0.011, 0.0002), A, B)
     case = _case({"name": "cap", "boundary": "top", "reference_point_mm": [0, L, 0],
-                  "force_n": [0, ref.axial_force_n, 0]})
+                  "sliding": True, "force_n": [0, ref.axial_force_n, 0]})
     region = _tube()
     solution = solve(build_problem(case, region), build_job(case, None))
     assert solution.converged, solution.message

@@ -145,11 +145,13 @@ def test_plane_strain_rigid_tangent_at_a_finite_rotation():
     assert _fd_error(system, x) < 1e-6
 
 
-def test_axisymmetric_rigid_tangent():
+@pytest.mark.parametrize("sliding", [False, True])
+def test_axisymmetric_rigid_tangent(sliding):
     region = box_region(3, dim=2, analysis="axisymmetric")
     mesh = region.mesh
     region.mesh = type(mesh)(mesh.doflocs + np.array([[1.0], [0.0]]), mesh.t)  # r in [1, 2]
-    body = RigidBody("cap", ("y1",), (0.0, 1.0, 0.0), "free", force_n=(0.0, 0.01, 0.0))
+    body = RigidBody("cap", ("y1",), (0.0, 1.0, 0.0), "free", force_n=(0.0, 0.01, 0.0),
+                     sliding=sliding)
     problem = Problem(region, {"*": YEOH}, [Fixed("y0", (1,))], [Pressure("x0", 0.004)],
                       rigid_bodies=[body])
     system = RigidSystem(problem)
