@@ -53,6 +53,7 @@ from typing import Annotated, Any, Literal
 from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, model_validator
 
 from fea.case_rigid import RigidBodySpec
+from fea.case_stages import StageSpec, check_stages
 from fea.materials import LinearElasticMaterial, Material, YeohMaterial
 
 GeometryKind = Literal["thick_cylinder", "thick_sphere", "block", "mesh"]
@@ -193,6 +194,7 @@ class LoadSpec(_Strict):
     mode: Literal["uniaxial", "equibiaxial", "pure_shear"] | None = None
     stretch: Annotated[float, Field(gt=0.2, lt=10.0)] | None = None
     steps: Annotated[int, Field(ge=1, le=10000)] = 10
+    stage: list[StageSpec] | None = None  # multi-stage loads (fea.case_stages)
 
     @property
     def cavity_pressure_mpa(self) -> float | None:
@@ -258,6 +260,11 @@ class Case(_Strict):
     @property
     def base_dir(self) -> str:
         return self._base_dir
+
+    @model_validator(mode="after")
+    def _stages(self) -> Case:
+        check_stages(self.load, [rb.name for rb in self.rigid_body])  # fea.case_stages
+        return self
 
     @model_validator(mode="after")
     def _sections_of_kind(self) -> Case:

@@ -26,6 +26,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, field_validator
 from pydantic_core import PydanticCustomError
 
+from fea.load_path import LoadPath
 from fea.rigid_body import RigidBody, RigidBodyState
 from fea.rotation import axis_angle, tilt_angles
 
@@ -115,8 +116,9 @@ class RigidBodySpec(_Strict):
     def boundary_names(self) -> tuple[str, ...]:
         return (self.boundary,) if self.boundary is not None else tuple(self.boundaries or ())
 
-    def to_core(self) -> RigidBody:
-        """The solver's body (degrees -> radians here only)."""
+    def to_core(self, path: LoadPath | None = None) -> RigidBody:
+        """The solver's body (degrees -> radians here only); ``path``: its load path
+        (``fea.case_stages``)."""
         rotation = np.zeros(3)
         translation = np.zeros(3)
         if self.rotation is not None:
@@ -137,6 +139,7 @@ class RigidBodySpec(_Strict):
             force_n=tuple(self.force_n) if self.force_n is not None else zero,
             moment_nmm=tuple(self.moment_nmm) if self.moment_nmm is not None else zero,
             sliding=self.sliding,
+            path=path,
         )
 
 

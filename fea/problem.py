@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 
+from fea.load_path import LoadPath
 from fea.materials import Material
 from fea.rigid_body import RigidBody
 
@@ -75,6 +76,7 @@ class Pressure:
 
     boundary: str
     pressure_mpa: float
+    path: LoadPath | None = None  # (load factor, fraction) knots (fea.load_path); None: linear
 
 
 @dataclass

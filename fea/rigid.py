@@ -32,6 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from fea.linear_solver import SparsePattern
+from fea.load_path import check_path, scale
 from fea.problem import Problem
 from fea.rigid_body import RigidBody, RigidBodyState
 from fea.rotation import exp_map, left_jacobian, skew
@@ -78,15 +79,18 @@ class _Pattern:
 class _Dirichlet:
     """The inner Dirichlet dofs plus the bodies' prescribed dofs (wrapper numbering)."""
 
-    def __init__(self, inner, body_dofs: np.ndarray, body_values: np.ndarray) -> None:
+    def __init__(self, inner, body_dofs: np.ndarray, body_values: np.ndarray,
+                 body_paths: list) -> None:
         self._inner = inner
         dofs = np.concatenate([inner.dofs, body_dofs]).astype(np.int64)
         self._order = np.argsort(dofs, kind="stable")
         self.dofs = dofs[self._order]
         self._body_values = body_values
+        self._body_paths = body_paths
 
     def values(self, load_factor: float) -> np.ndarray:
-        v = np.concatenate([self._inner.values(load_factor), load_factor * self._body_values])
+        ramp = np.array([scale(p, load_factor) for p in self._body_paths])
+        v = np.concatenate([self._inner.values(load_factor), ramp * self._body_values])
         return v[self._order]
 
 
@@ -113,14 +117,15 @@ class RigidSystem:
         self.wmap = np.arange(inner.n)
         self.wmap[n_u:] += self.n_q
         self.tied = np.concatenate([b.tied for b in self.bodies])
-        body_dofs, body_values = [], []
+        body_dofs, body_values, body_paths = [], [], []
         for b in self.bodies:
             final = self._final_body_dofs(b)
             for k in b.prescribed:
                 body_dofs.append(b.offset + k)
                 body_values.append(final[k])
+                body_paths.append(b.spec.path)
         self.dirichlet = _Dirichlet(inner.dirichlet, np.array(body_dofs, dtype=np.int64),
-                                    np.array(body_values, dtype=float))
+                                    np.array(body_values, dtype=float), body_paths)
         free = np.ones(self.n, dtype=bool)
         free[self.dirichlet.dofs] = False
         free[self.tied] = False
@@ -175,6 +180,7 @@ class RigidSystem:
                 raise ValueError(f"{f}.mode = {rb.mode!r} is not allowed: one of {MODES}")
             if not rb.boundaries:
                 raise ValueError(f"{f}.boundaries = () is not allowed: at least one boundary")
+            check_path(rb.path, f"{f}.path")
             if rb.sliding and analysis != "axisymmetric":
                 raise ValueError(f"{f}.sliding = True is not allowed: axisymmetric bodies only")
             comps = (1,) if rb.sliding else TIED_COMPONENTS[analysis]
@@ -352,8 +358,8 @@ class RigidSystem:
         for b, (arms, S) in zip(self.bodies, geo, strict=True):
             J = self._jacobian(b, arms, S)
             r_t = ev.residual[b.tied]
-            w_ext = load_factor * np.concatenate([np.asarray(b.spec.force_n, float),
-                                                  np.asarray(b.spec.moment_nmm, float)])
+            w_ext = scale(b.spec.path, load_factor) * np.concatenate(
+                [np.asarray(b.spec.force_n, float), np.asarray(b.spec.moment_nmm, float)])
             gen_ext = (S.T @ w_ext)[list(b.active)]
             sl = slice(b.offset, b.offset + len(b.active))
             r[sl] = J.T @ r_t - gen_ext
@@ -373,7 +379,8 @@ class RigidSystem:
         surface = None
         if ev.surface_data is not None:
             moments = [self._geometric(b, arms, S, np.zeros(b.tied.size),
-                                       load_factor * np.asarray(b.spec.moment_nmm, float))
+                                       scale(b.spec.path, load_factor)
+                                       * np.asarray(b.spec.moment_nmm, float))
                        for b, (arms, S) in zip(self.bodies, geo, strict=True)]
             surface = self._reduce(ev.surface_data, jac, moments)
         return Evaluation(r, data, ev.min_det_f, ev.worst_element,
@@ -430,7 +437,8 @@ class RigidSystem:
         force = f.sum(axis=0) - w_ext[:3]
         # a node's tied dofs share its arm, so the per-dof cross products sum to its moment
         moment = np.cross(arms, f).sum(axis=0) - w_ext[3:]
-        if self.analysis == "axisymmetric":
+        if self.analysis == "axisymmetric":  # a ring's radial forces have no resultant
+            force[0] = 0.0
             moment = np.zeros(3)
         R = exp_map(phi)
         return RigidBodyState(c.copy(), R, phi.copy(), b.x_ref + c, force, moment,

@@ -24,6 +24,8 @@ from typing import Literal
 
 import numpy as np
 
+from fea.load_path import LoadPath
+
 RigidMode = Literal["free", "fixed", "rotation", "pose"]
 Vector3 = tuple[float, float, float]
 
@@ -41,6 +43,7 @@ class RigidBody:
     force_n: Vector3 = (0.0, 0.0, 0.0)  # external load on the free dofs (free, rotation)
     moment_nmm: Vector3 = (0.0, 0.0, 0.0)  # about the reference point
     sliding: bool = False  # axisymmetric only: u_r of the tied nodes stays free
+    path: LoadPath | None = None  # ramp of the prescribed motion and load (fea.load_path)
 
 
 @dataclass
@@ -51,7 +54,8 @@ class RigidBodyState:
     X_ref + c) that the body's support exerts through the body on the mesh, net of the
     body's external load: zero for a free body in equilibrium, the fixture's reaction for a
     prescribed one (the sign convention of ``fea.constraints.reactions``). 2D: plane strain
-    per unit thickness; axisymmetric: the full ring.
+    per unit thickness; axisymmetric: the full ring's axial force (its radial forces have no
+    resultant, so force_n[0] and the moment are 0).
     """
 
     translation_mm: np.ndarray  # (3,)

@@ -27,6 +27,7 @@ import numpy as np
 
 from fea.case import COMPONENTS, Case, build_materials
 from fea.case_rigid import rigid_step_fields
+from fea.case_stages import body_path, pressure_path, stage_steps
 from fea.job import Job
 from fea.problem import (
     Fixed,
@@ -92,7 +93,7 @@ def build_problem(case: Case, region: Region) -> Problem:
         dim = 3 if region.analysis == "3d" else 2
         for i, cavity in enumerate(case.load.cavity or []):
             _check_boundary(region, cavity.boundary, f"load.cavity[{i}].boundary")
-            loads.append(Pressure(cavity.boundary, cavity.pressure_mpa))
+            loads.append(Pressure(cavity.boundary, *pressure_path(case.load, cavity.boundary)))
         for i, c in enumerate(case.constraint):
             _check_boundary(region, c.boundary, f"constraint[{i}].boundary")
             if c.kind == "fixed":
@@ -117,14 +118,14 @@ def build_problem(case: Case, region: Region) -> Problem:
         loads=loads,
         volume_control=_volume_control(case, region),
         formulation=case.solver.formulation,
-        rigid_bodies=[rb.to_core() for rb in case.rigid_body],
+        rigid_bodies=[rb.to_core(body_path(case.load, rb.name)) for rb in case.rigid_body],
     )
 
 
 def build_job(case: Case, out_dir: str | Path | None) -> Job:
     """The job controls of a case (steps, Newton limits, solver, VTU output)."""
     return Job(
-        steps=case.load.steps,
+        steps=stage_steps(case.load),
         max_newton_iterations=case.solver.max_newton_iterations,
         tolerance=case.solver.tolerance,
         linear_solver=case.solver.linear_solver,

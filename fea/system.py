@@ -39,6 +39,7 @@ from fea.forms import (
     work_array,
 )
 from fea.linear_solver import SparsePattern
+from fea.load_path import check_path, scale
 from fea.pressure import facet_basis, surface_terms
 from fea.problem import Fixed, Pressure, Problem, Region, Rotation
 from fea.volume_control import VolumeRamp, border_values
@@ -171,6 +172,7 @@ def validate(problem: Problem) -> None:
             )
         if not np.isfinite(load.pressure_mpa):
             raise ValueError(f"loads[{i}].pressure_mpa = {load.pressure_mpa!r} is not allowed")
+        check_path(load.path, f"loads[{i}].path")
         if load.boundary in names:
             raise ValueError(f"loads[{i}].boundary = {load.boundary!r} is loaded twice")
         _check_surface(region, load.boundary, f"loads[{i}].boundary")
@@ -359,7 +361,8 @@ class System:
     # -- evaluation ------------------------------------------------------------------------
     def pressures(self, load_factor: float, x: np.ndarray) -> dict[str, float]:
         """Current cavity pressure (MPa) per loaded boundary (and the volume-control unknown)."""
-        out = {ld.boundary: load_factor * ld.pressure_mpa for ld in self.problem.loads}
+        out = {ld.boundary: scale(ld.path, load_factor) * ld.pressure_mpa
+               for ld in self.problem.loads}
         if self.vc is not None:
             out[self.vc.boundary] = float(x[-1])
         return out
