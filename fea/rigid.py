@@ -298,7 +298,11 @@ class RigidSystem:
         pos_qq = indptr[q_rows][:, None] + adj_u + j[None, :]
         w_col[pos_qq] = q_rows[None, :]
         self._pos_aq, self._pos_qa, self._pos_qq = pos_aq, pos_qa, pos_qq
-        w_row = np.repeat(np.arange(self.n, dtype=np.int64), counts)
+        # int32 index arrays: at ~1e8 entries each int64 copy would cost another 0.8 GB
+        small = np.int32 if max(nnz, pat.nnz) < 2**31 else np.int64
+        self._sel_nn = self._sel_nn.astype(small)
+        self._pos_nn = self._pos_nn.astype(small)
+        w_row = np.repeat(np.arange(self.n, dtype=np.int32), counts)
         self.pattern = _Pattern(w_row, w_col, self.n)
         self.indptr = indptr
         a_map = np.full(n_in, -1)
