@@ -154,6 +154,9 @@ class RigidSystem:
     def reduce_output(self, target: np.ndarray, size: int) -> None:
         """Return tangents in the layout of ``target`` (see ``System.reduce_output``)."""
         self._target, self.data_size = target, size + 1
+        # compose once: the eliminated entries scatter straight into the solver's layout
+        self._reduced_pos = (target[self._pos_nn], target[self._pos_aq],
+                             target[self._pos_qa], target[self._pos_qq])
 
     # -- setup -----------------------------------------------------------------------------
     def _bodies(self, specs: list[RigidBody]) -> list[_Body]:
@@ -375,11 +378,7 @@ class RigidSystem:
             states[b.spec.name] = self._state(b, x, arms, r_t, w_ext)
         data = None
         if tangent:
-            data = self._reduce(ev.data, jac, geometric)
-            if self._target is not None:
-                out = np.zeros(self.data_size)
-                out[self._target] = data
-                data = out
+            data = self._reduce(ev.data, jac, geometric, self._target is not None)
         surface = None
         if ev.surface_data is not None:
             moments = [self._geometric(b, arms, S, np.zeros(b.tied.size),
@@ -403,10 +402,17 @@ class RigidSystem:
         return (S.T @ G @ S)[np.ix_(act, act)]
 
     def _reduce(self, data: np.ndarray, jac: list[np.ndarray],
-                geometric: list[np.ndarray] | None) -> np.ndarray:
-        """Eliminated tangent data in ``self.pattern``'s layout from the inner full data."""
-        out = np.zeros(self.pattern.nnz)
-        out[self._pos_nn] = data[self._sel_nn]
+                geometric: list[np.ndarray] | None, reduced: bool = False) -> np.ndarray:
+        """Eliminated tangent data in ``self.pattern``'s layout from the inner full data, or
+        (``reduced``) in the solver's layout set by ``reduce_output``."""
+        if reduced:
+            pos_nn, pos_aq, pos_qa, pos_qq = self._reduced_pos
+            out = np.zeros(self.data_size)
+        else:
+            pos_nn, pos_aq, pos_qa, pos_qq = (self._pos_nn, self._pos_aq, self._pos_qa,
+                                              self._pos_qq)
+            out = np.zeros(self.pattern.nnz)
+        out[pos_nn] = data[self._sel_nn]
         B = np.zeros((self.tied.size, self.n_q))
         t0 = 0
         for b, J in zip(self.bodies, jac, strict=True):
@@ -414,14 +420,16 @@ class RigidSystem:
             B[t0 : t0 + b.tied.size, q0 : q0 + J.shape[1]] = J
             t0 += b.tied.size
         k_aq = self._k_at.matrix(data) @ B  # (adjacent, n_q)
-        out[self._pos_aq] = k_aq
-        out[self._pos_qa] = (self._k_ta.matrix(data).T @ B).T
+        out[pos_aq] = k_aq
+        out[pos_qa] = (self._k_ta.matrix(data).T @ B).T
         k_qq = B.T @ (self._k_tt.matrix(data) @ B)
         if geometric is not None:
             for b, G in zip(self.bodies, geometric, strict=True):
                 q0 = b.offset - self.inner.n_u
                 k_qq[q0 : q0 + G.shape[0], q0 : q0 + G.shape[0]] += G
-        out[self._pos_qq] = k_qq
+        out[pos_qq] = k_qq
+        if reduced:
+            out[-1] = 0.0  # the dump slot of dropped entries
         return out
 
     def matrix(self, data: np.ndarray):

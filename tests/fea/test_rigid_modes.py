@@ -79,3 +79,26 @@ def test_two_dimensional_bodies_reject_out_of_plane_motion():
     body = RigidBody("b", ("y1",), mode="pose", rotation_vector_rad=(0.1, 0.0, 0.0))
     with pytest.raises(ValueError, match=r"rigid_bodies\[0\].rotation_vector_rad"):
         solve(Problem(region, {"*": MATERIAL}, [Fixed("y0", (0, 1))], rigid_bodies=[body]))
+
+
+def test_symmetric_solver_layout_gives_the_full_layout_answer():
+    """A free body under a force, no follower load or moment (the tangent is symmetric):
+    PARDISO assembles straight into its symmetric upper triangle (``reduce_output``); SuperLU
+    takes the full tangent. Same converged state, same Newton iterations."""
+    from fea.linear_solver import pardiso_available
+
+    if not pardiso_available():
+        pytest.skip("PARDISO is not available on this platform")
+    body = RigidBody("top", ("z1",), (0.5, 0.5, 1.0), "free", force_n=(0.002, 0.0, 0.004))
+    out = {}
+    for kind in ("pardiso", "superlu"):
+        problem = Problem(box_region(2), {"*": MATERIAL}, [Fixed("z0", (0, 1, 2))],
+                          rigid_bodies=[body])
+        sol = solve(problem, Job(steps=2, linear_solver=kind))
+        assert sol.converged, sol.message
+        out[kind] = sol
+    assert out["pardiso"].linear_solver == "pardiso (symmetric indefinite)"
+    assert np.allclose(out["pardiso"].steps[-1].u, out["superlu"].steps[-1].u, atol=1e-9)
+    assert out["pardiso"].newton_iterations_total == out["superlu"].newton_iterations_total
+    state = out["pardiso"].steps[-1].extra["rigid_bodies"]["top"]
+    assert np.linalg.norm(state.force_n) < 1e-9 and np.linalg.norm(state.moment_nmm) < 1e-9
