@@ -59,7 +59,9 @@ def test_case_parses_and_names_contract_groups(name):
     assert case.rigid_body, "every shipped case has a rigid platform"
     if part["kind"] == "robot":
         assert [rb.name for rb in case.rigid_body] == ["platform_moving"]
-        assert case.rigid_body[0].boundary_names == ("top",)
+        # fea keeps one tag per facet: the per-FAE faces (``top`` is their union in the .msh)
+        assert case.rigid_body[0].boundary_names == ("top_E1", "top_E2", "top_E3")
+        assert {c.boundary for c in case.constraint} == {"base_E1", "base_E2", "base_E3"}
     assert stage_steps(case.load) >= 1
 
 
