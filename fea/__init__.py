@@ -18,6 +18,7 @@ from fea.problem import (
     StepResult,
     VolumeControl,
 )
+from fea.rigid_body import RigidBody, RigidBodyState
 from fea.solve import solve
 
 __all__ = [
@@ -27,6 +28,8 @@ __all__ = [
     "Pressure",
     "Problem",
     "Region",
+    "RigidBody",
+    "RigidBodyState",
     "Rotation",
     "Solution",
     "StepResult",
