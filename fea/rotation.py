@@ -13,8 +13,10 @@ from __future__ import annotations
 
 import numpy as np
 
-#: below this angle (rad) the series forms of the trigonometric ratios are used
+#: below this angle (rad) the series forms are used: exp_map / log_map's 0/0 limits
 _SMALL = 1e-6
+#: below this angle (a - sin a)/a^3 is summed as its series (the direct form cancels)
+_SERIES = 0.05
 
 
 def skew(v: np.ndarray) -> np.ndarray:
@@ -28,12 +30,17 @@ def skew(v: np.ndarray) -> np.ndarray:
 
 
 def _ratios(angle: float) -> tuple[float, float, float]:
-    """sin(a)/a, (1 - cos a)/a^2, (a - sin a)/a^3 without 0/0."""
-    if angle < _SMALL:
+    """sin(a)/a, (1 - cos a)/a^2, (a - sin a)/a^3 to round-off for every a >= 0 (the direct
+    forms of the last two lose ~eps/a^2 to cancellation: 1e-4 at a = 1e-6)."""
+    half = 0.5 * angle
+    sinc = np.sinc(angle / np.pi)
+    b = 0.5 * float(np.sinc(half / np.pi)) ** 2  # 2 sin^2(a/2) / a^2
+    if angle < _SERIES:
         a2 = angle * angle
-        return 1.0 - a2 / 6.0, 0.5 - a2 / 24.0, 1.0 / 6.0 - a2 / 120.0
-    s, c = np.sin(angle), np.cos(angle)
-    return s / angle, (1.0 - c) / angle**2, (angle - s) / angle**3
+        c = 1.0 / 6.0 - a2 / 120.0 + a2 * a2 / 5040.0 - a2 * a2 * a2 / 362880.0
+    else:
+        c = (angle - np.sin(angle)) / angle**3
+    return float(sinc), b, float(c)
 
 
 def exp_map(phi: np.ndarray) -> np.ndarray:

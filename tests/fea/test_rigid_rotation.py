@@ -98,3 +98,16 @@ def test_rigid_rotation_of_an_unloaded_block():
     scale = 2 * material.c10_mpa * 1.0  # shear modulus * face area: the load scale
     assert np.linalg.norm(state.force_n) < 1e-8 * scale
     assert np.linalg.norm(state.moment_nmm) < 1e-8 * scale
+
+
+def test_small_angle_ratios_have_no_cancellation():
+    """exp_map and left_jacobian at tiny angles against the Taylor series (exact there)."""
+    for angle in (1e-8, 1e-6, 1e-4, 0.049, 0.051):
+        phi = angle * np.array([0.6, 0.0, 0.8])
+        K = skew(phi)
+        a2 = angle * angle
+        R = np.eye(3) + (1 - a2 / 6 + a2 * a2 / 120) * K + (0.5 - a2 / 24 + a2 * a2 / 720) * K @ K
+        J = np.eye(3) + (0.5 - a2 / 24 + a2 * a2 / 720) * K + (1 / 6 - a2 / 120) * K @ K
+        assert np.allclose(exp_map(phi), R, rtol=0, atol=1e-16 + a2 ** 3)
+        assert np.allclose(left_jacobian(phi) - np.eye(3), J - np.eye(3), rtol=1e-12,
+                           atol=a2 ** 3)

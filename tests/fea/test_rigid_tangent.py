@@ -118,7 +118,7 @@ def test_3d_rigid_tangent_at_a_finite_rotation(material):
     phi = 0.3 * np.array([1.0, 2.0, 3.0]) / np.sqrt(14.0)
     x = _random_state(system, phi, np.array([0.05, -0.03, 0.1]))
     err = _fd_error(system, x)
-    assert err < 1e-6, err
+    assert err < 1e-8, err
 
 
 def test_3d_geometric_term_matters():
@@ -142,7 +142,7 @@ def test_plane_strain_rigid_tangent_at_a_finite_rotation():
                       rigid_bodies=[body])
     system = RigidSystem(problem)
     x = _random_state(system, np.array([0.0, 0.0, 0.25]), np.array([0.04, 0.06, 0.0]))
-    assert _fd_error(system, x) < 1e-6
+    assert _fd_error(system, x) < 1e-8
 
 
 @pytest.mark.parametrize("sliding", [False, True])
@@ -156,4 +156,4 @@ def test_axisymmetric_rigid_tangent(sliding):
                       rigid_bodies=[body])
     system = RigidSystem(problem)
     x = _random_state(system, np.zeros(3), np.array([0.0, 0.07, 0.0]))
-    assert _fd_error(system, x) < 1e-6
+    assert _fd_error(system, x) < 1e-8
