@@ -184,6 +184,11 @@ class RigidSystem:
             if not rb.boundaries:
                 raise ValueError(f"{f}.boundaries = () is not allowed: at least one boundary")
             check_path(rb.path, f"{f}.path")
+            if (rb.path is not None and rb.mode != "free" and rb.path[-1][1] == 0.0
+                    and any(v != 0.0 for _, v in rb.path)):
+                # the solver decides from the final values whether a motion is prescribed
+                raise ValueError(f"{f}.path = {rb.path!r} is not allowed: a prescribed "
+                                 "body's path must not end at 0 after moving")
             if rb.sliding and analysis != "axisymmetric":
                 raise ValueError(f"{f}.sliding = True is not allowed: axisymmetric bodies only")
             comps = (1,) if rb.sliding else TIED_COMPONENTS[analysis]

@@ -94,3 +94,13 @@ def test_bad_stages_name_the_key(stages, extra, message):
     with pytest.raises(ValueError) as err:
         _case(stages, **extra)
     assert message in str(err.value)
+
+
+def test_a_prescribed_body_may_not_return_to_rest():
+    body = RigidBody("top", ("z1",), (0.5, 0.5, 1.0), "pose",
+                     rotation_vector_rad=(0.1, 0.0, 0.0),
+                     path=((0.0, 0.0), (0.5, 1.0), (1.0, 0.0)))
+    problem = Problem(box_region(1), {"*": MATERIAL}, [Fixed("z0", (0, 1, 2))],
+                      rigid_bodies=[body])
+    with pytest.raises(ValueError, match=r"rigid_bodies\[0\]\.path = .* must not end at 0"):
+        solve(problem)
