@@ -146,3 +146,24 @@ def test_bonded_cap_holds_the_tube_end_radially():
     assert last.extra["rigid_bodies"]["cap"].translation_mm[1] > 0.0
     ratio = enclosed_volume(region, "inner", last.u, sol.basis_u) / (math.pi * A * A * L)
     assert ratio > 1.5  # the wall inflated (Rivlin: lambda_a^2 lambda_z = 2.56)
+
+
+def test_volume_controlled_tube_with_a_posed_cap_reaches_rivlin_pressure():
+    """The cavity volume and the cap's lambda_z prescribed at Rivlin's state for p: the
+    pressure (now an unknown) comes out as p and the cap carries p pi a^2."""
+    from fea.problem import VolumeControl
+
+    p = 0.008
+    ref = closed_tube(p, COEF, A, B)
+    volume = math.pi * ref.inner_radius_mm**2 * ref.axial_stretch * L
+    body = RigidBody("cap", ("top",), (0.0, L, 0.0), "pose",
+                     translation_mm=(0.0, (ref.axial_stretch - 1.0) * L, 0.0), sliding=True)
+    problem = Problem(_tube(), {"*": MATERIAL}, [Fixed("bottom", (1,))],
+                      volume_control=VolumeControl("inner", target_volume_mm3=volume),
+                      rigid_bodies=[body])
+    sol = solve(problem, Job(steps=4))
+    assert sol.converged, sol.message
+    last = sol.steps[-1]
+    assert last.pressures_mpa["inner"] == pytest.approx(p, rel=2e-4)
+    force = last.extra["rigid_bodies"]["cap"].force_n[1]
+    assert force == pytest.approx(ref.axial_force_n, rel=2e-4)
