@@ -52,6 +52,7 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, model_validator
 
+from fea.case_reinforcement import ReinforcementSpec
 from fea.case_rigid import RigidBodySpec
 from fea.case_stages import StageSpec, check_stages
 from fea.materials import LinearElasticMaterial, Material, YeohMaterial
@@ -255,6 +256,7 @@ class Case(_Strict):
     solver: SolverSpec = SolverSpec()
     output: OutputSpec = OutputSpec()
     rigid_body: list[RigidBodySpec] = []  # fea.case_rigid
+    reinforcement: list[ReinforcementSpec] = []  # embedded wires (fea.case_reinforcement)
     _base_dir: str = PrivateAttr(".")
 
     @property

@@ -26,6 +26,7 @@ from typing import Any
 import numpy as np
 
 from fea.case import COMPONENTS, Case, build_materials
+from fea.case_reinforcement import build_reinforcements
 from fea.case_rigid import rigid_step_fields
 from fea.case_stages import body_path, pressure_path, stage_steps
 from fea.job import Job
@@ -117,6 +118,7 @@ def build_problem(case: Case, region: Region) -> Problem:
         constraints=constraints,
         loads=loads,
         volume_control=_volume_control(case, region),
+        reinforcements=build_reinforcements(case.reinforcement, region),
         formulation=case.solver.formulation,
         rigid_bodies=[rb.to_core(body_path(case.load, rb.name)) for rb in case.rigid_body],
     )
