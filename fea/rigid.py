@@ -1,7 +1,8 @@
 """Rigid bodies by elimination: the tied nodes' dofs become functions of the body's dofs.
 
 ``RigidSystem`` wraps a ``fea.system.System`` and presents the Newton solver the same
-interface with the unknowns ``[u (P2, tied dofs included but derived), q (bodies), p, P]``.
+interface with the unknowns ``[u (P2, tied dofs included but derived), q (bodies), p, wire
+stresses, P]``.
 Per body the unknowns are the translation c and ``psi = l * phi`` with phi the rotation
 vector (R = exp([phi]x), ``fea.rotation``) and l the body's RMS arm, so that the body's
 residual rows are forces (N) like the nodal ones: the force test of the Newton solver then
@@ -113,6 +114,9 @@ class RigidSystem:
         self.n_u = n_u + self.n_q
         self.n = inner.n + self.n_q
         self.n_vc = inner.n_vc
+        # embedded wires' stress unknowns (fea.embedded) sit after p: shifted by the bodies
+        self.embedded, self.n_w = inner.embedded, inner.n_w
+        self.w0 = inner.w0 + self.n_q
         # inner index -> wrapper index
         self.wmap = np.arange(inner.n)
         self.wmap[n_u:] += self.n_q

@@ -157,3 +157,22 @@ def test_axisymmetric_rigid_tangent(sliding):
     system = RigidSystem(problem)
     x = _random_state(system, np.zeros(3), np.array([0.0, 0.07, 0.0]))
     assert _fd_error(system, x) < 1e-8
+
+
+def test_axisymmetric_rigid_tangent_with_an_embedded_ring():
+    """A rigid cap beside an embedded steel ring (its stress unknowns come after p): the
+    eliminated tangent still matches the finite differences."""
+    from fea.embedded import Reinforcement
+
+    region = box_region(3, dim=2, analysis="axisymmetric")
+    mesh = region.mesh
+    region.mesh = type(mesh)(mesh.doflocs + np.array([[1.0], [0.0]]), mesh.t)  # r in [1, 2]
+    region.points = {"ring": np.array([[1.5, 1.5], [0.5, 0.8]])}
+    body = RigidBody("cap", ("y1",), (0.0, 1.0, 0.0), "free", force_n=(0.0, 0.01, 0.0))
+    problem = Problem(region, {"*": YEOH}, [Fixed("y0", (1,))], [Pressure("x0", 0.004)],
+                      reinforcements=[Reinforcement("ring", 0.01, 2.0e3)], rigid_bodies=[body])
+    system = RigidSystem(problem)
+    assert system.n_w > 0 and system.w0 == system.inner.w0 + system.n_q
+    x = _random_state(system, np.zeros(3), np.array([0.0, 0.07, 0.0]))
+    x[system.w0 : system.w0 + system.n_w] = 0.0
+    assert _fd_error(system, x) < 1e-8
