@@ -19,6 +19,7 @@ from fea.problem import (
     StepResult,
     VolumeControl,
 )
+from fea.rigid_body import RigidBody, RigidBodyState
 from fea.solve import solve
 
 __all__ = [
@@ -29,6 +30,8 @@ __all__ = [
     "Problem",
     "Region",
     "Reinforcement",
+    "RigidBody",
+    "RigidBodyState",
     "Rotation",
     "Solution",
     "StepResult",

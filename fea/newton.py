@@ -20,7 +20,8 @@ from fea.constraints import reactions
 from fea.job import Job
 from fea.linear_solver import DirectSolver, LinearSolverError, choose_solver, is_symmetric
 from fea.problem import Problem, Rotation, Solution, StepResult
-from fea.system import Evaluation, System
+from fea.rigid import make_system
+from fea.system import Evaluation
 
 #: ``progress(stage, done, total, info)``: the project's plain progress callback.
 Progress = Callable[..., None]
@@ -77,7 +78,7 @@ class NewtonSolver:
         self.problem = problem
         self.job = job = job if job is not None else Job()
         kind = choose_solver(job.linear_solver)
-        self.system = System(problem)
+        self.system = make_system(problem)
         self.system.keep_surface_data = True  # for the symmetry test of the first tangent
         self.kind = kind
         self.solver: DirectSolver | None = None
@@ -411,7 +412,7 @@ class NewtonSolver:
     def _step_result(self, out: StepOutcome, t: float) -> StepResult:
         s = self.system
         x = out.x
-        u = x[: s.n_u].copy()
+        u = x[: s.basis_u.N].copy()
         ev = out.evaluation
         return StepResult(
             load_factor=t,
@@ -424,6 +425,7 @@ class NewtonSolver:
             ),
             u=u,
             p=x[s.n_u : s.n_u + s.n_p].copy() if s.mixed else None,
+            extra={"rigid_bodies": dict(ev.rigid_bodies)} if ev.rigid_bodies else {},
         )
 
 

@@ -14,7 +14,9 @@ from typing import TYPE_CHECKING, Any, Literal
 import numpy as np
 
 from fea.embedded import Reinforcement
+from fea.load_path import LoadPath
 from fea.materials import Material
+from fea.rigid_body import RigidBody
 
 if TYPE_CHECKING:  # scikit-fem is imported by the solver itself, so `import fea` stays fast
     import skfem
@@ -79,6 +81,7 @@ class Pressure:
 
     boundary: str
     pressure_mpa: float
+    path: LoadPath | None = None  # (load factor, fraction) knots (fea.load_path); None: linear
 
 
 @dataclass
@@ -108,6 +111,7 @@ class Problem:
     # curved interior edges pass the patch test exactly only with >= 3 (use 5: scikit-fem's
     # 3 and 4 rules have negative weights)
     quadrature_order: int | None = None
+    rigid_bodies: list[RigidBody] = field(default_factory=list)  # fea.rigid_body
 
 
 @dataclass

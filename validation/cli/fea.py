@@ -24,7 +24,7 @@ MODE_CHOICES = ("uniaxial", "equibiaxial", "pure_shear")
 #: Parameter names of the fitting library -> the flags of ``fit-material``.
 _FIT_FLAGS = {"strain_max": "--strain-max", "order": "--order", "mode": "--mode"}
 #: Tag values of the case file's discriminated ``[[constraint]]`` union (not part of a key).
-_CASE_TAGS = ("fixed", "rotation")
+_CASE_TAGS = ("constraint:fixed", "constraint:rotation")  # not [[rigid_body]].rotation
 
 
 def case_from_dict(data: dict, base_dir: str | Path = "."):

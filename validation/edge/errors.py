@@ -41,10 +41,12 @@ def location(loc: tuple[Any, ...], aliases: Mapping[str, str] | None = None,
              tags: tuple[str, ...] = ()) -> str:
     """``("load", "cavity", 0, "boundary")`` -> ``load.cavity[0].boundary``; a dotted key that
     came from a flag is shown as the flag (``aliases = {"mesh.size_mm": "--size-mm"}``);
-    ``tags``: a discriminated union's tag values, left out of the key."""
+    ``tags``: a discriminated union's tag values, left out of the key; ``"field:tag"`` leaves
+    the tag out only right after ``field[i]`` (so another table's key of that name stays)."""
     text = ""
-    for part in loc:
-        if part in tags:
+    for i, part in enumerate(loc):
+        if part in tags or (i >= 2 and isinstance(loc[i - 1], int)
+                            and f"{loc[i - 2]}:{part}" in tags):
             continue
         if isinstance(part, int):
             text += f"[{part}]"
