@@ -1,9 +1,8 @@
 """Rig link benchmark: sustained sample stream and command round trips (issue 4).
 
-Run: ``python -m hardware.benchmark [--seconds 60] [--rate-hz 1000] [--round-trips 500]``
-or ``pasoro rig bench --json``. The simulator runs as a separate process
-(``pasoro rig simulate``), so the host CPU measured here (``resource.getrusage`` of this
-process: reader, heartbeat and recorder threads) is the host's alone.
+Run: ``pasoro rig bench [--seconds 60] [--rate-hz 1000] [--round-trips 500] [--json]``. The
+simulator runs as a separate process, so the host CPU measured here (``resource.getrusage`` of
+this process: reader, delivery, heartbeat and recorder threads) is the host's alone.
 
 1. Stream: the full host pipeline (``Rig`` -> processing -> ``SampleWriter`` into a
    temporary run database) at ``rate_hz`` over the pseudo-terminal for ``seconds``; lost
@@ -16,7 +15,6 @@ process: reader, heartbeat and recorder threads) is the host's alone.
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import resource
@@ -40,15 +38,13 @@ def _free_tcp_port() -> int:
         return int(s.getsockname()[1])
 
 
-def start_simulator(tmp: Path, tcp_port: int | None = None, extra: list[str] | None = None,
+def start_simulator(tmp: Path, tcp_port: int | None = None, extra: dict | None = None,
                     timeout_s: float = 20.0) -> tuple[subprocess.Popen, Path]:
-    """Start ``pasoro rig simulate`` in a subprocess; return it and its port file."""
+    """Start the simulator in a subprocess (``hardware.simulator.serve``); return it and its
+    port file. ``extra``: more :class:`hardware.spec.SimulateSpec` fields."""
     port_file = tmp / "port.txt"
-    cmd = [sys.executable, "-m", "validation.cli", "rig", "simulate", "--port-file",
-           str(port_file)]
-    if tcp_port is not None:
-        cmd += ["--tcp", str(tcp_port)]
-    cmd += extra or []
+    spec = {"port_file": str(port_file), "tcp": tcp_port, **(extra or {})}
+    cmd = [sys.executable, "-m", "hardware.simulator.serve", json.dumps(spec)]
     with open(tmp / "sim.log", "w") as log:  # the child keeps its own copy of the fd
         proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=log)
     deadline = time.monotonic() + timeout_s
@@ -93,9 +89,10 @@ def _round_trips(rig, n: int, warmup: int = 20) -> dict:
     }
 
 
-def _stream_full(port_file: Path, seconds: float, rate_hz: int, tmp: Path, progress: bool):
+def _stream_full(port_file: Path, seconds: float, rate_hz: int, tmp: Path, progress,
+                 result: dict):
     from hardware.host.acquisition import Acquisition
-    from hardware.host.rig import Rig
+    from hardware.host.device import Rig
     from hardware.processing.calibration import RigCalibration
     from hardware.recorder.database import RunDatabase
     from hardware.recorder.writer import SampleWriter
@@ -122,7 +119,7 @@ def _stream_full(port_file: Path, seconds: float, rate_hz: int, tmp: Path, progr
     _wait_with_progress(seconds, progress, lambda: f"{acq.samples - n0} samples, "
                         f"{rig.sequence.lost - lost0} lost")
     cpu, wall = _cpu_s() - cpu0, time.perf_counter() - wall0
-    stats = {
+    stats = result["stream_pty"] = {
         "seconds": wall,
         "samples": acq.samples - n0,
         "frames_received": rig.sequence.received - recv0,
@@ -132,11 +129,13 @@ def _stream_full(port_file: Path, seconds: float, rate_hz: int, tmp: Path, progr
         "rate_measured_hz": (acq.samples - n0) / wall,
         "host_cpu_percent": 100.0 * cpu / wall,
     }
-    rtt = _round_trips(rig, 200)
-    rig.close()
-    writer.close()
-    stats["samples_committed"] = db.list_runs()[0].samples
-    db.close()
+    try:
+        rtt = _round_trips(rig, 200)
+    finally:
+        rig.close()
+        writer.close()
+        stats["samples_committed"] = db.list_runs()[0].samples
+        db.close()
     return stats, rtt
 
 
@@ -155,71 +154,55 @@ def _stream_peer(port_file: Path, seconds: float) -> dict:
     return {"seconds": wall, "frames": frames, "host_cpu_percent": 100.0 * cpu / wall}
 
 
-def _wait_with_progress(seconds: float, progress: bool, status) -> None:
-    if not progress:
-        time.sleep(seconds)
-        return
-    from rich.console import Console
-    from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
-
-    with Progress(TextColumn("stream"), BarColumn(), TextColumn("{task.fields[s]}"),
-                  TimeRemainingColumn(), console=Console(stderr=True)) as bar:
-        task = bar.add_task("stream", total=seconds, s="")
-        t0 = time.perf_counter()
-        while (elapsed := time.perf_counter() - t0) < seconds:
-            time.sleep(min(0.25, seconds - elapsed))
-            bar.update(task, completed=min(seconds, time.perf_counter() - t0), s=status())
+def _wait_with_progress(seconds: float, progress, status) -> None:
+    t0 = time.perf_counter()
+    while (elapsed := time.perf_counter() - t0) < seconds:
+        if progress is not None:
+            progress("stream", round(elapsed, 1), seconds, status())
+        time.sleep(min(0.25, max(0.0, seconds - elapsed)))
+    if progress is not None:
+        progress("stream", seconds, seconds, status())
 
 
 def run_benchmark(seconds: float = 60.0, rate_hz: int = 1000, round_trips: int = 500,
-                  progress: bool = True) -> dict:
-    """Run both parts; return the figures (see module docstring)."""
-    if not 1.0 <= seconds <= 3600:
-        raise ValueError(f"--seconds = {seconds} is not allowed: 1 to 3600 s")
-    if not 1 <= rate_hz <= 1000:
-        raise ValueError(f"--rate-hz = {rate_hz} is not allowed: 1 to 1000 Hz")
-    if not 10 <= round_trips <= 100_000:
-        raise ValueError(f"--round-trips = {round_trips} is not allowed: 10 to 100000")
-    from hardware.host.rig import Rig
+                  progress=None) -> dict:
+    """Run both parts; return the figures (see module docstring).
 
+    A part that fails does not lose the others: the result then carries ``error`` (the
+    failure) and ``ok: False`` beside every figure measured before it.
+    """
+    if not 1.0 <= seconds <= 3600:
+        raise ValueError(f"seconds = {seconds} is not allowed: 1 to 3600 s")
+    if not 1 <= rate_hz <= 1000:
+        raise ValueError(f"rate_hz = {rate_hz} is not allowed: 1 to 1000 Hz")
+    if not 10 <= round_trips <= 100_000:
+        raise ValueError(f"round_trips = {round_trips} is not allowed: 10 to 100000")
+    from hardware.host.device import Rig
+
+    result: dict = {"problem": {"rate_hz": rate_hz, "seconds": seconds,
+                                "round_trips": round_trips, "cpu_count": os.cpu_count(),
+                                "load_average": os.getloadavg()}}
     with tempfile.TemporaryDirectory(prefix="pasoro-bench-") as tmpdir:
         tmp = Path(tmpdir)
         tcp_port = _free_tcp_port()
         proc, port_file = start_simulator(tmp, tcp_port)
         try:
-            stream, _ = _stream_full(port_file, seconds, rate_hz, tmp, progress)
-            peer = _stream_peer(port_file, min(seconds, 15.0))
+            stream, _ = _stream_full(port_file, seconds, rate_hz, tmp, progress, result)
+            result["peer_bare_read_pty"] = peer = _stream_peer(port_file, min(seconds, 15.0))
+            result["cpu_ratio_vs_bare_read"] = stream["host_cpu_percent"] / max(
+                peer["host_cpu_percent"], 1e-9)
             with Rig(port_file=port_file) as rig:
                 rig.set_rate(rate_hz)
-                pty_rtt = _round_trips(rig, round_trips)
+                result["set_pressure_ack_pty"] = pty_rtt = _round_trips(rig, round_trips)
             with Rig(f"socket://127.0.0.1:{tcp_port}") as rig:
                 rig.set_rate(rate_hz)
-                tcp_rtt = _round_trips(rig, round_trips)
+                result["set_pressure_ack_tcp"] = tcp_rtt = _round_trips(rig, round_trips)
+            result["rtt_median_ratio_tcp_vs_pty"] = tcp_rtt["median_ms"] / pty_rtt["median_ms"]
+            result["zero_lost_frames"] = stream["frames_lost"] == 0
+            result["ok"] = True
+        except (RuntimeError, OSError) as exc:
+            result["ok"] = False
+            result["error"] = f"{type(exc).__name__}: {exc}"
         finally:
             stop_simulator(proc)
-    return {
-        "problem": {"rate_hz": rate_hz, "seconds": seconds, "round_trips": round_trips,
-                    "cpu_count": os.cpu_count()},
-        "stream_pty": stream,
-        "peer_bare_read_pty": peer,
-        "cpu_ratio_vs_bare_read": stream["host_cpu_percent"] / max(peer["host_cpu_percent"],
-                                                                   1e-9),
-        "set_pressure_ack_pty": pty_rtt,
-        "set_pressure_ack_tcp": tcp_rtt,
-        "rtt_median_ratio_tcp_vs_pty": tcp_rtt["median_ms"] / pty_rtt["median_ms"],
-        "zero_lost_frames": stream["frames_lost"] == 0,
-    }
-
-
-def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(prog="python -m hardware.benchmark", description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--seconds", type=float, default=60.0, help="stream duration, s")
-    parser.add_argument("--rate-hz", type=int, default=1000, help="sample rate, Hz")
-    parser.add_argument("--round-trips", type=int, default=500, help="per transport")
-    args = parser.parse_args(argv)
-    print(json.dumps(run_benchmark(args.seconds, args.rate_hz, args.round_trips), indent=2))
-
-
-if __name__ == "__main__":
-    main()
+    return result

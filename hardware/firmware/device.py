@@ -10,7 +10,11 @@ and under a virtual clock in tests. Behaviour is specified in ``hardware/PROTOCO
 - a measured pressure above ``max_kpa + margin`` for ``overpressure_ticks`` control ticks,
   or a pressure sensor giving nothing, latches a fault: all channels vent and SET_PRESSURE
   is refused until RESET_FAULT succeeds;
-- no valid host frame for ``heartbeat_timeout_ms``: all channels vent (not latched);
+- no valid frame from the controller for ``heartbeat_timeout_ms``: all channels vent (not
+  latched) and the device has no controller until the next command;
+- one controller at a time: the first host (UART source) that sends a state-changing command
+  owns the device until it goes silent or disconnects; other hosts may only read (HELLO,
+  HEARTBEAT, GET_STATUS) and get NAK(NOT_CONTROLLER) for commands;
 - SAMPLE frames at ``sample_rate_hz`` with the time they were taken.
 
 MicroPython-compatible: no numpy, dataclasses or ``typing``.
@@ -47,7 +51,12 @@ class Firmware:
         self.hal = hal
         self.cfg = config if config is not None else FirmwareConfig()
         cfg = self.cfg
-        self.decoder = FrameDecoder()
+        self.decoders = {0: FrameDecoder()}  # one stream decoder per host source
+        self.controller = None  # source id of the host that may change the state
+        self._source = 0  # source of the frame being handled (replies go back to it)
+        self.target_kpa = [0.0] * N_CHANNELS
+        self.setpoint_seq = 0  # host seq of the SET_PRESSURE that set the present targets
+        self.setpoint_t_us = 0  # device time it did so
         self.loops = [PressureLoop(cfg) for _ in range(N_CHANNELS)]
         self.measured_kpa = [0.0] * N_CHANNELS
         self.vent_open = [True] * N_CHANNELS
@@ -80,6 +89,22 @@ class Firmware:
             hal.set_valve(ch, 0.0)
             hal.vent(ch, True)
 
+    @property
+    def decoder(self):
+        """The stream decoder of source 0 (a board's one UART)."""
+        return self.decoders[0]
+
+    @property
+    def decoder_errors(self):
+        return sum(d.errors for d in self.decoders.values())
+
+    def release(self, source):
+        """The host on ``source`` is gone (its port closed): it no longer controls the device."""
+        if source:
+            self.decoders.pop(source, None)
+        if self.controller == source:
+            self.controller = None
+
     # --- time -----------------------------------------------------------------------------
     def _advance_clock(self):
         ticks = self.hal.ticks_us()
@@ -100,10 +125,13 @@ class Firmware:
     def step(self):
         """Handle received bytes, then run the control tick and the sample if they are due."""
         now = self._advance_clock()
-        data = self.hal.uart_read()
-        if data:
-            for frame in self.decoder.feed(data):
-                self._handle(frame)
+        for source, data in self.hal.uart_read_all():
+            if data:
+                decoder = self.decoders.get(source)
+                if decoder is None:
+                    decoder = self.decoders[source] = FrameDecoder()
+                for frame in decoder.feed(data):
+                    self._handle(frame, source)
         if now >= self._next_control_us:
             self._control(now)
             self._next_control_us += self._control_period_us
@@ -131,19 +159,23 @@ class Firmware:
             self.hal.wait_us(self.time_to_next_event_us())
 
     # --- sending --------------------------------------------------------------------------
-    def _send(self, msg_type, values, t_us=None):
+    def _send(self, msg_type, values, t_us=None, to=None):
+        """Frame and send; ``to`` = a source id for a reply to one host, None for all."""
         payload = wire.pack_payload(msg_type, values)
         stamp = self.now_us if t_us is None else t_us
         frame = pack_frame(wire.PROTOCOL_VERSION, msg_type, self.tx_seq, stamp, payload)
         self.tx_seq = (self.tx_seq + 1) & 0xFFFF
         self.tx_frames += 1
-        self.hal.uart_write(frame)
+        if to is None:
+            self.hal.uart_write(frame)
+        else:
+            self.hal.uart_reply(frame, to)
 
     def _ack(self, frame, flags=0):
-        self._send(wire.ACK, (frame.seq, frame.msg_type, flags))
+        self._send(wire.ACK, (frame.seq, frame.msg_type, flags), to=self._source)
 
     def _nak(self, frame, reason):
-        self._send(wire.NAK, (frame.seq, frame.msg_type, reason))
+        self._send(wire.NAK, (frame.seq, frame.msg_type, reason), to=self._source)
 
     def _fault(self, code, channel, value=NAN):
         self._send(wire.FAULT, (code, channel, value))
@@ -166,10 +198,37 @@ class Firmware:
                 cfg.control_rate_hz,
                 cfg.firmware_version,
             ),
+            to=self._source,
         )
+
+    def _status_bits(self):
+        status = 0
+        if self.latched_code:
+            status |= wire.STATUS_FAULT_LATCHED
+        if self.heartbeat_lost:
+            status |= wire.STATUS_HEARTBEAT_LOST
+        if self._sensor_failed[wire.SENSOR_DISTANCE]:
+            status |= wire.STATUS_DISTANCE_FAILED
+        if self._sensor_failed[wire.SENSOR_IMU]:
+            status |= wire.STATUS_IMU_FAILED
+        for i in range(N_FORCE):
+            if self._sensor_failed[wire.SENSOR_FORCE_0 + i]:
+                status |= wire.STATUS_FORCE_FAILED
+        return status
+
+    def _send_status(self, frame):
+        control = 0
+        if self.controller is not None:
+            control = wire.CONTROL_YOU if self.controller == self._source else wire.CONTROL_OTHER
+        values = [frame.seq, self.latched_code, self.latched_channel, self._status_bits(),
+                  control, self.sample_rate_hz, self.setpoint_seq,
+                  self.setpoint_t_us & 0xFFFFFFFF]
+        values.extend(self.target_kpa)
+        self._send(wire.STATUS, values, to=self._source)
 
     # --- valves ---------------------------------------------------------------------------
     def _vent_channel(self, ch):
+        self.target_kpa[ch] = 0.0
         self.loops[ch].vent()
         self.hal.set_valve(ch, 0.0)
         if not self.vent_open[ch]:
@@ -224,6 +283,7 @@ class Firmware:
             and now - self._last_host_us >= cfg.heartbeat_timeout_ms * 1000
         ):
             self.heartbeat_lost = True
+            self.controller = None  # a silent controller gives the device up
             self._vent_all(wire.FAULT_HEARTBEAT_LOST)
             elapsed_ms = (now - self._last_host_us) / 1000.0
             self.watchdog_vent = (now, elapsed_ms)
@@ -240,9 +300,13 @@ class Firmware:
             self.heartbeat_lost = False
             self._fault(wire.FAULT_CLEARED, wire.CHANNEL_NONE, wire.FAULT_HEARTBEAT_LOST)
 
-    def _handle(self, frame):
+    def _handle(self, frame, source=0):
         self.rx_frames += 1
-        self._host_alive()
+        self._source = source
+        # Only the controller's frames keep the watchdog from venting (a monitor must not
+        # keep a dead controller's pressure up); with no controller, any host's do.
+        if self.controller is None or self.controller == source:
+            self._host_alive()
         if frame.version != wire.PROTOCOL_VERSION:
             self._nak(frame, wire.NAK_BAD_VERSION)
             if frame.msg_type == wire.HELLO:
@@ -257,9 +321,18 @@ class Firmware:
         except ValueError:
             self._nak(frame, wire.NAK_BAD_LENGTH)
             return
+        if msg_type in wire.CONTROL_TYPES:
+            if self.controller is None:
+                self.controller = source
+            elif self.controller != source:
+                self._nak(frame, wire.NAK_NOT_CONTROLLER)
+                return
         if msg_type == wire.HELLO:
             self._ack(frame)
             self._send_info()
+        elif msg_type == wire.GET_STATUS:
+            self._ack(frame)
+            self._send_status(frame)
         elif msg_type == wire.SET_PRESSURE:
             self._on_set_pressure(frame, values)
         elif msg_type == wire.VENT:
@@ -292,12 +365,26 @@ class Firmware:
             self._nak(frame, wire.NAK_FAULT_LATCHED)
             return
         flags = 0
+        clamped = []
         for ch in range(N_CHANNELS):
             value = targets[ch]
-            clamped = min(max(value, 0.0), self.cfg.max_kpa)
-            if clamped != value:
+            c = min(max(value, 0.0), self.cfg.max_kpa)
+            if c != value:
                 flags |= wire.ACK_CLAMPED
-            self._regulate(ch, clamped)
+            clamped.append(c)
+        # A repeated command (its first ACK was lost) changes nothing, so the set-point keeps
+        # the time it was first applied: the host times the point from STATUS.setpoint_t_us.
+        vented = False
+        for ch in range(N_CHANNELS):
+            vented = vented or self.vent_open[ch] or self.loops[ch].vented
+        if clamped == self.target_kpa and not vented:
+            flags |= wire.ACK_UNCHANGED
+        else:
+            self.target_kpa = clamped
+            self.setpoint_seq = frame.seq
+            self.setpoint_t_us = self.now_us
+        for ch in range(N_CHANNELS):
+            self._regulate(ch, clamped[ch])
         self._ack(frame, flags)
 
     def _on_reset_fault(self, frame):
@@ -355,12 +442,10 @@ class Firmware:
             values.extend(imu[1])
         else:
             values.extend((NAN,) * 6)
-        any_force_failed = False
         for i in range(N_FORCE):
             raw = hal.read_force_raw(i)
             ok = isinstance(raw, int) and 0 <= raw < FORCE_FAILED_RAW
             self._sensor_seen(wire.SENSOR_FORCE_0 + i, ok, cfg.sensor_timeout_ms)
-            any_force_failed = any_force_failed or self._sensor_failed[wire.SENSOR_FORCE_0 + i]
             values.append(raw if ok else FORCE_FAILED_RAW)
         valve_bits = 0
         for ch in range(N_CHANNELS):
@@ -368,17 +453,7 @@ class Firmware:
                 valve_bits |= 1 << (wire.VALVE_INLET_BIT + ch)
             if self.vent_open[ch]:
                 valve_bits |= 1 << (wire.VALVE_VENT_BIT + ch)
-        status = 0
-        if self.latched_code:
-            status |= wire.STATUS_FAULT_LATCHED
-        if self.heartbeat_lost:
-            status |= wire.STATUS_HEARTBEAT_LOST
-        if self._sensor_failed[wire.SENSOR_DISTANCE]:
-            status |= wire.STATUS_DISTANCE_FAILED
-        if self._sensor_failed[wire.SENSOR_IMU]:
-            status |= wire.STATUS_IMU_FAILED
-        if any_force_failed:
-            status |= wire.STATUS_FORCE_FAILED
+        status = self._status_bits()
         if self._overrun_flag:
             status |= wire.STATUS_OVERRUN
             self._overrun_flag = False

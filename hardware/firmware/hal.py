@@ -52,8 +52,16 @@ class Hal:
         raise NotImplementedError
 
     def uart_write(self, data):
-        """Queue ``data`` for sending; never blocks."""
+        """Queue ``data`` for sending to every host; never blocks."""
         raise NotImplementedError
+
+    def uart_read_all(self):
+        """``[(source, bytes), ...]`` received per host source; a board has one UART (0)."""
+        return [(0, self.uart_read())]
+
+    def uart_reply(self, data, source):
+        """Queue a reply for the host on ``source`` only; one UART sends it to its one host."""
+        self.uart_write(data)
 
     def wait_us(self, timeout_us):
         """Idle for at most ``timeout_us`` (may return early when UART data arrives)."""

@@ -1,9 +1,10 @@
-"""Couple a ``Rig``'s callbacks to the sensor processing and the run database writer.
+"""Couple a ``Rig``'s callbacks to the sensor processing and a sink of rows.
 
-Runs on the rig's reader thread: one SAMPLE -> processing (alpha, theta, L, forces) ->
-``SampleRow`` -> the writer's queue. Keeps a short live status and, for the protocol
-engine, the per-point bookkeeping **in device time**: a point starts at the device
-timestamp of the ACK of its SET_PRESSURE, samples taken from then on carry its index, its
+Runs on the rig's sample-delivery thread: one SAMPLE -> processing (alpha, theta, L,
+forces) -> ``SampleRow`` -> the sink (the run engine's document stream, or a writer). Keeps
+a short live status and, for the run engine, the per-point bookkeeping **in device time**:
+a point starts at the device time its set-point was applied (``Rig.last_applied_t_us``),
+samples taken from then on carry its index, its
 settled window is the last ``window_fraction`` of the dwell, and it is complete when a
 sample taken at or after ``start + dwell`` has arrived. Host-side latency (a loaded machine
 delivers samples late and in bursts) therefore changes neither the labels nor the means.
@@ -13,11 +14,12 @@ from __future__ import annotations
 
 import math
 import threading
+from typing import Protocol
 
 from hardware.processing.calibration import RigCalibration
+from hardware.protocol import wire
 from hardware.protocol.messages import Header, Sample
 from hardware.recorder.rows import EventRow, SampleRow
-from hardware.recorder.writer import SampleWriter
 
 FORCE_FAILED_RAW = 0xFFFF  # PROTOCOL.md: a failed force sensor reports 0xFFFF
 WRAP_US = 1 << 32  # the device clock is u32 microseconds
@@ -32,10 +34,19 @@ def _num(value: float | None) -> float | None:
     return None if value is None or not math.isfinite(value) else float(value)
 
 
-class Acquisition:
-    """Sample/event sink for a ``Rig``. ``point`` tags samples with the plan point index."""
+class RowSink(Protocol):
+    def add_sample(self, row: SampleRow) -> None: ...
 
-    def __init__(self, writer: SampleWriter | None, calibration: RigCalibration) -> None:
+    def add_event(self, event: EventRow) -> None: ...
+
+
+class Acquisition:
+    """Sample/event sink for a ``Rig``. ``point`` tags samples with the plan point index.
+
+    ``latched_in_point``: a sample of the current point reported a latched fault.
+    """
+
+    def __init__(self, writer: RowSink | None, calibration: RigCalibration) -> None:
         self.writer = writer
         self.calibration = calibration
         self.processor = calibration.processor()
@@ -50,6 +61,7 @@ class Acquisition:
         self._t64 = 0
         self._current: tuple[int, int, int, int] | None = None  # index, start, window, end
         self.point_complete = threading.Event()
+        self.latched_in_point = False
 
     def unwrap(self, t_us: int) -> int:
         """Device time (u32 us, wrapping) -> monotonic us, relative to the latest sample."""
@@ -69,6 +81,7 @@ class Acquisition:
             window = end - round(window_fraction * dwell_s * 1e6)
             self._current = (index, start, window, end)
             self._sums, self._counts = {}, {}
+            self.latched_in_point = False
             self.point_complete.clear()
 
     def _label(self, t64: int) -> int | None:
@@ -96,6 +109,8 @@ class Acquisition:
             label = self._label(t64)
             cur = self._current
             in_window = cur is not None and cur[2] <= t64 < cur[3]
+            if cur is not None and cur[1] <= t64 and s.status_bits & wire.STATUS_FAULT_LATCHED:
+                self.latched_in_point = True
         alpha, theta, length, forces = self.processor.process(
             header.t_us, s.gyro_dps, s.accel_mps2, s.distance_mm,
             [0 if r == FORCE_FAILED_RAW else r for r in s.force_raw],

@@ -9,6 +9,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 from numpy.typing import ArrayLike
 
+from hardware import limits
 from hardware.processing.distance import DistanceFilter, central_length_mm
 from hardware.processing.force import ForceCalibration
 from hardware.processing.imu import TiltFilter, estimate_gyro_bias, gravity_direction
@@ -101,6 +102,14 @@ class RigCalibration:
         The robot must be straight and still (no pressure); ``straight_length_mm`` is its
         known central length then, which gives the ultrasonic offset.
         """
+        if straight_length_mm is not None and not (
+            math.isfinite(straight_length_mm)
+            and limits.MIN_LENGTH_MM <= straight_length_mm <= limits.MAX_LENGTH_MM
+        ):
+            raise ValueError(
+                f"straight_length_mm = {straight_length_mm} is not allowed: "
+                f"{limits.MIN_LENGTH_MM:g} to {limits.MAX_LENGTH_MM:g} mm"
+            )
         bias = estimate_gyro_bias(gyro_dps)
         level = tuple(float(v) for v in gravity_direction(accel_ms2))
         offset = self.distance_offset_mm

@@ -24,6 +24,7 @@ __all__ = [
     "BadPayloadError",
     "Fault",
     "FrameError",
+    "GetStatus",
     "Header",
     "Heartbeat",
     "Hello",
@@ -35,6 +36,7 @@ __all__ = [
     "Sample",
     "SetPressure",
     "SetRate",
+    "Status",
     "UnknownMessageTypeError",
     "Vent",
     "decode",
@@ -140,6 +142,13 @@ class SetRate(Message):
 
 
 @dataclass(frozen=True)
+class GetStatus(Message):
+    """Ask for a STATUS frame (allowed from any host, also one that is not the controller)."""
+
+    TYPE: ClassVar[int] = wire.GET_STATUS
+
+
+@dataclass(frozen=True)
 class Info(Message):
     """The device's identity and limits, sent after the ACK of a HELLO."""
 
@@ -170,6 +179,11 @@ class Ack(Message):
     @property
     def clamped(self) -> bool:
         return bool(self.flags & wire.ACK_CLAMPED)
+
+    @property
+    def unchanged(self) -> bool:
+        """SET_PRESSURE: the targets were already in effect (an earlier try was applied)."""
+        return bool(self.flags & wire.ACK_UNCHANGED)
 
 
 @dataclass(frozen=True)
@@ -206,10 +220,37 @@ class Fault(Message):
     value: float = math.nan
 
 
+@dataclass(frozen=True)
+class Status(Message):
+    """The device's state, the answer to GET_STATUS (after its ACK).
+
+    ``setpoint_seq``/``setpoint_t_us``: the host seq of the SET_PRESSURE that put the present
+    targets into effect and the device time (u32 us) it did so: when a point really began.
+    """
+
+    TYPE: ClassVar[int] = wire.STATUS
+    request_seq: int  # the host seq of the GET_STATUS it answers
+    latched_code: int
+    latched_channel: int
+    status_bits: int
+    control_bits: int
+    sample_rate_hz: int
+    setpoint_seq: int
+    setpoint_t_us: int
+    target_kpa: tuple[float, float, float]
+
+    @property
+    def controller(self) -> str:
+        """``"you"``, ``"other"`` or ``"none"``."""
+        if self.control_bits & wire.CONTROL_YOU:
+            return "you"
+        return "other" if self.control_bits & wire.CONTROL_OTHER else "none"
+
+
 MESSAGE_CLASSES: dict[int, type[Message]] = {
     cls.TYPE: cls
-    for cls in (Hello, SetPressure, Vent, ResetFault, Heartbeat, SetRate, Info, Ack, Nak,
-                Sample, Fault)
+    for cls in (Hello, SetPressure, Vent, ResetFault, Heartbeat, SetRate, GetStatus, Info, Ack,
+                Nak, Sample, Fault, Status)
 }
 
 #: Fields that are triples on the wire, per class.

@@ -17,15 +17,19 @@ VENT = 0x03
 RESET_FAULT = 0x04
 HEARTBEAT = 0x05
 SET_RATE = 0x06
+GET_STATUS = 0x07
 # --- message types: device -> host (0x80-0xFF) ---------------------------------------------
 INFO = 0x81
 ACK = 0x82
 NAK = 0x83
 SAMPLE = 0x84
 FAULT = 0x85
+STATUS = 0x86
 
-HOST_TYPES = (HELLO, SET_PRESSURE, VENT, RESET_FAULT, HEARTBEAT, SET_RATE)
-DEVICE_TYPES = (INFO, ACK, NAK, SAMPLE, FAULT)
+HOST_TYPES = (HELLO, SET_PRESSURE, VENT, RESET_FAULT, HEARTBEAT, SET_RATE, GET_STATUS)
+DEVICE_TYPES = (INFO, ACK, NAK, SAMPLE, FAULT, STATUS)
+#: Commands that change the device's state: only its one controller may send them.
+CONTROL_TYPES = (SET_PRESSURE, VENT, RESET_FAULT, SET_RATE)
 
 #: Fixed-size payload formats. INFO has a fixed part followed by the firmware version string.
 PAYLOAD_FORMATS = {
@@ -35,12 +39,16 @@ PAYLOAD_FORMATS = {
     RESET_FAULT: "<",
     HEARTBEAT: "<",
     SET_RATE: "<H",  # sample rate in Hz, 0 = stop streaming
+    GET_STATUS: "<",
     INFO: "<BBBBfffHHHHB",  # + fw_version (ASCII, length given by the last u8)
     ACK: "<HBB",  # acked seq, acked type, flags
     NAK: "<HBB",  # acked seq, acked type, reason
     # pressure_kpa[3], distance_mm, gyro_dps[3], accel_mps2[3], force_raw[3], valve bits, status
     SAMPLE: "<3ff3f3f3HBB",
     FAULT: "<BBf",  # code, channel/sensor id, value
+    # GET_STATUS's host seq, latched code, latched channel, status bits, control bits, sample
+    # rate, set-point's host seq, set-point's device time (u32 us), target_kpa[3]
+    STATUS: "<HBBBBHHI3f",
 }
 
 NAMES = {
@@ -50,15 +58,18 @@ NAMES = {
     RESET_FAULT: "RESET_FAULT",
     HEARTBEAT: "HEARTBEAT",
     SET_RATE: "SET_RATE",
+    GET_STATUS: "GET_STATUS",
     INFO: "INFO",
     ACK: "ACK",
     NAK: "NAK",
     SAMPLE: "SAMPLE",
     FAULT: "FAULT",
+    STATUS: "STATUS",
 }
 
 # --- ACK flags ------------------------------------------------------------------------------
 ACK_CLAMPED = 0x01  # a SET_PRESSURE target was clamped into [0, max_kpa]
+ACK_UNCHANGED = 0x02  # SET_PRESSURE: these targets were already in effect (a repeated command)
 
 # --- NAK reasons ----------------------------------------------------------------------------
 NAK_BAD_VERSION = 1  # frame's protocol version differs from the device's
@@ -67,6 +78,11 @@ NAK_BAD_LENGTH = 3  # payload length does not match the type's layout
 NAK_BAD_VALUE = 4  # a field is out of range or not finite
 NAK_FAULT_LATCHED = 5  # SET_PRESSURE refused: a latched fault must be reset first
 NAK_FAULT_PERSISTS = 6  # RESET_FAULT refused: the fault's condition is still present
+NAK_NOT_CONTROLLER = 7  # a state-changing command from a host that is not the controller
+
+# --- STATUS control bits --------------------------------------------------------------------
+CONTROL_YOU = 0x01  # the asking host is the device's controller
+CONTROL_OTHER = 0x02  # another host is the device's controller
 
 # --- fault codes (FAULT message) ------------------------------------------------------------
 FAULT_CLEARED = 0  # the fault named by `channel` is over (value = old fault code)

@@ -8,6 +8,7 @@ rows on a background thread and commits at least every ``commit_interval_s`` (de
 from hardware.recorder.database import (
     EXIT_STATUSES,
     SCHEMA_VERSION,
+    DatabaseRefusedError,
     RunDatabase,
     RunSummary,
 )
@@ -18,6 +19,7 @@ __all__ = [
     "EXIT_STATUSES",
     "SAMPLE_COLUMNS",
     "SCHEMA_VERSION",
+    "DatabaseRefusedError",
     "EventRow",
     "RunDatabase",
     "RunSummary",

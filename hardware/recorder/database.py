@@ -10,6 +10,11 @@ Durability choices (issue 4 item 7):
   (for which ``NORMAL`` would already suffice in WAL mode). The writer commits about 10 times
   a second, so the fsync costs a few ms per second of recording; ``synchronous="NORMAL"`` is
   accepted for throw-away databases.
+- Before anything is written, an existing file must already be a pasoro run database of
+  this schema version (a foreign ``runs`` table is refused, not altered), and, when it is
+  opened for writing, pass ``PRAGMA quick_check`` (a damaged file is refused, not appended
+  to). Reading (``rig runs``, ``rig export``) opens read-only, so archives on read-only media
+  can be listed and exported.
 - A run still marked ``running`` whose writer process is gone (same host, PID not alive) or
   whose writer heartbeat is older than ``stale_after_s`` is marked ``interrupted`` when the
   database is opened: rows are never deleted, so an interrupted run can be resumed or exported.
@@ -17,7 +22,9 @@ Durability choices (issue 4 item 7):
 
 from __future__ import annotations
 
+import contextlib
 import csv
+import itertools
 import json
 import os
 import socket
@@ -107,6 +114,66 @@ def event_params(run_id: int, events: list[EventRow]) -> list[tuple]:
     ]
 
 
+#: Columns of the ``runs`` table this version reads (a table without them is foreign).
+_RUN_COLUMNS = {"id", "protocol", "parameters", "rig_config", "calibration", "exit_status",
+                "writer_pid", "writer_host", "heartbeat_time", "start_time", "stop_time"}
+WRAP_US = 1 << 32
+
+
+class DatabaseRefusedError(ValueError):
+    """The file is not a usable run database; ``reason`` says why (no file name in it)."""
+
+    def __init__(self, path: str | os.PathLike, reason: str) -> None:
+        super().__init__(f"database {os.fspath(path)} is not allowed: {reason}")
+        self.path = os.fspath(path)
+        self.reason = reason
+
+
+def _inspect(conn: sqlite3.Connection, path: str | os.PathLike) -> bool:
+    """True if the file holds a pasoro database of this version, False if it is empty;
+    :class:`DatabaseRefusedError` otherwise. Reads only."""
+    try:
+        tables = {r[0] for r in conn.execute("SELECT name FROM sqlite_master WHERE type='table'")}
+    except sqlite3.DatabaseError as exc:
+        raise DatabaseRefusedError(path, f"cannot read it as an SQLite database ({exc})") from None
+    if not tables:
+        return False
+    if "meta" not in tables or "runs" not in tables:
+        raise DatabaseRefusedError(
+            path, f"it holds tables {sorted(tables)} but is not a pasoro run database (no "
+            "meta/runs schema); give a run database or a new file")
+    row = conn.execute("SELECT value FROM meta WHERE key='schema_version'").fetchone()
+    if row is None or row[0] != str(SCHEMA_VERSION):
+        found = None if row is None else row[0]
+        raise DatabaseRefusedError(
+            path, f"schema_version = {found} but this pasoro reads version {SCHEMA_VERSION}; "
+            "use a matching pasoro or a new database file")
+    columns = {r[1] for r in conn.execute("PRAGMA table_info(runs)")}
+    if not columns >= _RUN_COLUMNS:
+        raise DatabaseRefusedError(
+            path, f"its runs table lacks {sorted(_RUN_COLUMNS - columns)}: not a pasoro run "
+            "database")
+    return True
+
+
+def open_readonly(path: str | os.PathLike) -> sqlite3.Connection:
+    """A read-only connection; on read-only media (no -shm can be made) an immutable one."""
+    uri = Path(path).resolve().as_uri()
+    last: Exception | None = None
+    for query in ("?mode=ro", "?mode=ro&immutable=1"):
+        try:
+            conn = sqlite3.connect(uri + query, uri=True, timeout=30.0, isolation_level=None)
+            conn.execute("SELECT COUNT(*) FROM sqlite_master").fetchone()
+            return conn
+        except sqlite3.DatabaseError as exc:
+            last = exc
+            with contextlib.suppress(Exception):
+                conn.close()
+            if "not a database" in str(exc) or "malformed" in str(exc):
+                break
+    raise DatabaseRefusedError(path, f"cannot open it for reading ({last})")
+
+
 def connect(path: str | os.PathLike, synchronous: str = "FULL") -> sqlite3.Connection:
     """Open ``path`` in WAL mode with the chosen ``synchronous`` level (autocommit mode)."""
     if synchronous not in SYNCHRONOUS_MODES:
@@ -140,7 +207,10 @@ def _pid_alive(pid: int) -> bool:
 @dataclass(frozen=True)
 class RunSummary:
     """One line of ``pasoro rig runs``: metadata plus counts of samples, gap events, device
-    frames lost in those gaps (nearly all SAMPLEs; any frame type counts) and faults."""
+    frames lost in those gaps (nearly all SAMPLEs; any frame type counts), faults, and the
+    holes in its time series (``holes``: every interval between consecutive samples longer
+    than 1.5 sample periods, whatever its cause, plus a lost tail; ``hole_s``: their total
+    known length in s)."""
 
     id: int
     protocol: str
@@ -153,6 +223,8 @@ class RunSummary:
     stop_time: float | None
     note: str
     firmware_version: str | None
+    holes: int = 0
+    hole_s: float = 0.0
 
     def as_dict(self) -> dict[str, Any]:
         """The fields plus ``start_utc``/``stop_utc`` as ISO-8601 strings for people."""
@@ -179,24 +251,67 @@ class RunDatabase:
         synchronous: str = "FULL",
         stale_after_s: float = 30.0,
         mark_stale: bool = True,
+        readonly: bool = False,
     ) -> None:
         self.path = Path(path)
         self.synchronous = synchronous
+        self.readonly = readonly
+        if readonly:
+            if not self.path.is_file():
+                raise DatabaseRefusedError(path, "no such file")
+            self.conn = open_readonly(self.path)
+            try:
+                if not _inspect(self.conn, path):
+                    raise DatabaseRefusedError(path, "it is empty: not a run database")
+            except BaseException:
+                self.conn.close()
+                raise
+            return
+        self._open_for_writing(stale_after_s if mark_stale else None)
+
+    @staticmethod
+    def check_writable(path: str | os.PathLike) -> None:
+        """The checks made before writing, without writing: an existing file must be a
+        sound pasoro database of this version; a new one needs an existing directory."""
+        p = Path(path)
+        if p.is_dir():
+            raise DatabaseRefusedError(path, "is a directory, need a file")
+        if not p.exists():
+            if not p.parent.is_dir():
+                raise DatabaseRefusedError(path, f"no such directory {str(p.parent)!r}")
+            return
+        if not p.stat().st_size:
+            return
+        probe = open_readonly(p)
         try:
-            self.conn = connect(self.path, synchronous)
+            _inspect(probe, p)
+            check = [r[0] for r in probe.execute("PRAGMA quick_check(5)")]
+        except sqlite3.DatabaseError as exc:
+            raise DatabaseRefusedError(p, f"it is damaged ({exc})") from None
+        finally:
+            probe.close()
+        if check != ["ok"]:
+            raise DatabaseRefusedError(
+                p, f"it is damaged (quick_check: {'; '.join(check)[:200]}); nothing was "
+                "written: recover what it holds with `sqlite3 FILE .recover`, record into a "
+                "new file")
+
+    def _open_for_writing(self, stale_after_s: float | None) -> None:
+        path = self.path
+        self.check_writable(path)
+        # looked before writing: journal_mode=WAL and CREATE TABLE would change the file
+        try:
+            self.conn = connect(self.path, self.synchronous)
         except sqlite3.DatabaseError as exc:  # also OperationalError: no such directory
-            raise ValueError(
-                f"--db = {path} is not allowed: cannot open it as an SQLite run database "
-                f"({exc}); give a run database or a new file in a writable directory"
-            ) from exc
+            raise DatabaseRefusedError(
+                path, f"cannot open it as an SQLite run database ({exc}); give a run database "
+                "or a new file in a writable directory") from None
         try:
             self._init_schema()
         except sqlite3.DatabaseError as exc:
             self.conn.close()
-            raise ValueError(
-                f"--db = {path} is not allowed: not a pasoro run database ({exc})"
-            ) from exc
-        if mark_stale:
+            raise DatabaseRefusedError(path, f"not a pasoro run database ({exc})") from None
+        if stale_after_s is not None:
             self.mark_stale_runs(stale_after_s)
 
     # -- schema -----------------------------------------------------------------------------
@@ -212,11 +327,10 @@ class RunDatabase:
                     "INSERT INTO meta (key, value) VALUES ('schema_version', ?)",
                     (str(SCHEMA_VERSION),),
                 )
-            elif int(row[0]) != SCHEMA_VERSION:
-                raise RuntimeError(
-                    f"{self.path}: schema_version = {row[0]} but this pasoro reads version "
-                    f"{SCHEMA_VERSION}; use a matching pasoro or a new database file"
-                )
+            elif row[0] != str(SCHEMA_VERSION):
+                raise DatabaseRefusedError(
+                    self.path, f"schema_version = {row[0]} but this pasoro reads version "
+                    f"{SCHEMA_VERSION}; use a matching pasoro or a new database file")
             self.conn.execute("COMMIT")
         except BaseException:
             self.conn.execute("ROLLBACK")
@@ -277,9 +391,9 @@ class RunDatabase:
         """``ValueError`` unless ``run_id`` exists and is neither running nor succeeded."""
         run = self.run(run_id)
         if run["exit_status"] == "running":
-            raise ValueError(f"--resume = {run_id} is not allowed: that run is still running")
+            raise ValueError(f"resume = {run_id} is not allowed: that run is still running")
         if run["exit_status"] == "success":
-            raise ValueError(f"--resume = {run_id} is not allowed: that run already succeeded")
+            raise ValueError(f"resume = {run_id} is not allowed: that run already succeeded")
 
     def claim_run(self, run_id: int) -> None:
         """Take over an interrupted/failed run (for ``--resume``): mark it running again."""
@@ -330,13 +444,14 @@ class RunDatabase:
             )
         return stale
 
-    def run(self, run_id: int) -> dict[str, Any]:
-        """Full metadata of one run (JSON columns decoded)."""
+    def run(self, run_id: int, field: str = "run") -> dict[str, Any]:
+        """Full metadata of one run (JSON columns decoded); ``field`` names the id's origin
+        in the error (``run``, ``resume``)."""
         cur = self.conn.execute("SELECT * FROM runs WHERE id=?", (run_id,))
         row = cur.fetchone()
         if row is None:
             ids = [r[0] for r in self.conn.execute("SELECT id FROM runs ORDER BY id")]
-            raise ValueError(f"--run = {run_id} is not allowed: runs in this database: {ids}")
+            raise ValueError(f"{field} = {run_id} is not allowed: runs in this database: {ids}")
         out = dict(zip([d[0] for d in cur.description], row, strict=True))
         for key in ("parameters", "rig_config", "calibration"):
             out[key] = json.loads(out[key])
@@ -353,7 +468,73 @@ class RunDatabase:
             " (SELECT COUNT(*) FROM events e WHERE e.run_id=r.id AND e.kind='fault'),"
             " r.start_time, r.stop_time, r.note, r.firmware_version FROM runs r ORDER BY r.id"
         ).fetchall()
-        return [RunSummary(*row) for row in rows]
+        out = []
+        for row in rows:
+            holes = self.holes(int(row[0]))
+            out.append(RunSummary(*row, len(holes),
+                                  sum(h["duration_s"] or 0.0 for h in holes)))
+        return out
+
+    def _period_us(self, run_id: int) -> float | None:
+        """The run's sample period: from its stated rate, else the median interval."""
+        row = self.conn.execute("SELECT rig_config FROM runs WHERE id=?", (run_id,)).fetchone()
+        rate = json.loads(row[0]).get("rate_hz") if row and row[0] else None
+        if isinstance(rate, int | float) and rate > 0:
+            return 1e6 / rate
+        t = [r[0] for r in self.conn.execute(
+            "SELECT t_us FROM samples WHERE run_id=? ORDER BY rowid LIMIT 2001", (run_id,))]
+        steps = sorted((b - a) % WRAP_US for a, b in itertools.pairwise(t))
+        steps = [d for d in steps if d]
+        return float(steps[len(steps) // 2]) if steps else None
+
+    def holes(self, run_id: int) -> list[dict[str, Any]]:
+        """Every hole in the run's time series, in order: an interval between consecutive
+        samples (device clock, unwrapped) longer than 1.5 sample periods, with its cause
+        (``overrun``: the device skipped slots; ``link``: frames lost on the way; ``resume``:
+        the outage between an interrupted process and the one that resumed; ``clock``: the
+        device clock restarted; ``delay`` otherwise), and for a run whose writer died a
+        ``tail`` of unknown length (rows after its last commit)."""
+        period = self._period_us(run_id)
+        out: list[dict[str, Any]] = []
+        if period is not None:
+            resumes = [t for (t,) in self.conn.execute(
+                "SELECT host_time FROM events WHERE run_id=? AND kind='resume'", (run_id,))]
+            gaps = [(a % 65536, b % 65536) for a, b in self.conn.execute(
+                "SELECT seq_from, seq_to FROM events WHERE run_id=? AND kind='gap'", (run_id,))]
+            for seq, t, ht, bits, p_seq, p_t, p_ht in self.conn.execute(
+                "SELECT seq, t_us, host_time, status_bits, p_seq, p_t, p_ht FROM ("
+                " SELECT seq, t_us, host_time, status_bits, LAG(seq) OVER w AS p_seq,"
+                " LAG(t_us) OVER w AS p_t, LAG(host_time) OVER w AS p_ht FROM samples"
+                " WHERE run_id=? WINDOW w AS (ORDER BY rowid))"
+                " WHERE p_t IS NOT NULL AND ((t_us - p_t) % 4294967296 + 4294967296)"
+                " % 4294967296 > ?", (run_id, 1.5 * period)):
+                dt = (t - p_t) % WRAP_US
+                if dt >= WRAP_US // 2:
+                    cause, duration = "clock", None
+                else:
+                    duration = dt / 1e6
+                    first = (p_seq + 1) % 65536
+                    if any(p_ht <= r <= ht for r in resumes):
+                        cause = "resume"
+                    elif bits & 0x20:
+                        cause = "overrun"
+                    elif any(a <= first <= b or (a > b and (first >= a or first <= b))
+                             for a, b in gaps):
+                        cause = "link"
+                    else:
+                        cause = "delay"
+                out.append({"after_seq": p_seq, "before_seq": seq, "after_t_us": p_t,
+                            "host_time": p_ht, "duration_s": duration, "cause": cause})
+        status = self.conn.execute("SELECT exit_status FROM runs WHERE id=?",
+                                   (run_id,)).fetchone()
+        if status and status[0] == "interrupted":
+            last = self.conn.execute(
+                "SELECT seq, t_us, host_time FROM samples WHERE run_id=? ORDER BY rowid DESC "
+                "LIMIT 1", (run_id,)).fetchone()
+            if last is not None:
+                out.append({"after_seq": last[0], "before_seq": None, "after_t_us": last[1],
+                            "host_time": last[2], "duration_s": None, "cause": "tail"})
+        return out
 
     # -- rows -------------------------------------------------------------------------------
     def insert_samples(self, run_id: int, samples: list[SampleRow]) -> None:

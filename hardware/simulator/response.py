@@ -93,7 +93,7 @@ class TableResponse:
         """Load and validate a table; errors name the file, row and column."""
         path = Path(path)
         if not path.is_file():
-            raise ValueError(f"--response-table = {path} is not allowed: no such file")
+            raise ValueError(f"response table {path} is not allowed: no such file")
         with path.open(newline="") as handle:
             reader = csv.DictReader(handle)
             header = [h.strip() for h in (reader.fieldnames or [])]

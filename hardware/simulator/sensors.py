@@ -88,17 +88,16 @@ class Imu:
     def read(self, rotation: np.ndarray, rate_body_rad_s: np.ndarray):
         if self.failed:
             return None
-        gyro = (
-            np.degrees(rate_body_rad_s)
-            + self.gyro_bias_dps
-            + self.gyro_noise_dps * self.rng.standard_normal(3)
-        )
-        accel = (
-            STANDARD_GRAVITY_MS2 * rotation[2, :]  # R^T e_z: third row of R
-            + self.accel_bias_mps2
-            + self.accel_noise_mps2 * self.rng.standard_normal(3)
-        )
-        return tuple(float(v) for v in gyro), tuple(float(v) for v in accel)
+        # plain floats: numpy's per-call overhead on 3-vectors dominated the simulator at 1 kHz
+        noise = self.rng.standard_normal(6).tolist()
+        rate = rate_body_rad_s.tolist()
+        row = rotation[2, :].tolist()  # R^T e_z: third row of R
+        gb, ab = self.gyro_bias_dps.tolist(), self.accel_bias_mps2.tolist()
+        gyro = tuple(math.degrees(rate[i]) + gb[i] + self.gyro_noise_dps * noise[i]
+                     for i in range(3))
+        accel = tuple(STANDARD_GRAVITY_MS2 * row[i] + ab[i] + self.accel_noise_mps2 * noise[3 + i]
+                      for i in range(3))
+        return gyro, accel
 
 
 class ForceSensor:

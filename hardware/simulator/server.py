@@ -5,6 +5,11 @@ One thread, one ``select`` loop: read host bytes into the simulated UART, step t
 seeded link faults and write it to the connected endpoints. Scheduled faults (stall,
 disconnect, sensor failure, stuck valve) fire at their times since start.
 
+Each endpoint (the pty, each TCP client) is its own host source for the firmware, which
+lets only one of them control the device. Every device frame goes to every connected
+endpoint, in order, so each host sees one contiguous sequence (its gap detection holds);
+a host tells its own replies by the seq it sent (PROTOCOL.md section 2).
+
 The pseudo-terminal is reached through a stable symlink (its path is what the port file
 holds), because a disconnect closes the pty and a new one gets a new ``/dev/pts/N``. While
 no host has the pty open the device's output is discarded (a UART nobody listens to); a
@@ -47,12 +52,14 @@ class _Endpoint:
     """One byte pipe to a host with its own queue of whole frames still to write."""
 
     name = "endpoint"
+    source = 0  # the firmware's id of this host
 
     def __init__(self, log: FaultLog) -> None:
         self.log = log
-        self.pending: deque[bytes] = deque()
+        self.pending: deque[bytes] = deque()  # frames to write, in order
         self.pending_bytes = 0
-        self.offset = 0  # bytes of pending[0] already written
+        self.current: bytes | None = None  # the frame being written (always goes out whole)
+        self.offset = 0  # bytes of `current` already written
 
     @property
     def connected(self) -> bool:
@@ -67,15 +74,18 @@ class _Endpoint:
         self.pending.append(frame)
         self.pending_bytes += len(frame)
         while self.pending_bytes > MAX_PENDING_BYTES and len(self.pending) > 1:
-            index = 1 if self.offset else 0  # a partly written head must go out whole
-            old = self.pending[index]
-            del self.pending[index]
+            old = self.pending.popleft()
             self.pending_bytes -= len(old)
             self.log.log("overflow", t_s, endpoint=self.name, seq=frame_seq(old))
+
+    @property
+    def has_output(self) -> bool:
+        return bool(self.current or self.pending)
 
     def clear(self) -> None:
         self.pending.clear()
         self.pending_bytes = 0
+        self.current = None
         self.offset = 0
 
     @property
@@ -83,8 +93,14 @@ class _Endpoint:
         return self.connected
 
     def flush(self) -> None:
-        while self.pending and self.writable:
-            head = self.pending[0]
+        while self.writable:
+            if self.current is None:
+                if not self.pending:
+                    return
+                self.current = self.pending.popleft()
+                self.pending_bytes -= len(self.current)
+                self.offset = 0
+            head = self.current
             try:
                 n = self._write(head[self.offset :] if self.offset else head)
             except BlockingIOError:
@@ -95,8 +111,7 @@ class _Endpoint:
             self.offset += n
             if self.offset < len(head):
                 return
-            self.pending.popleft()
-            self.pending_bytes -= len(head)
+            self.current = None
             self.offset = 0
 
     def _write(self, data: bytes) -> int:
@@ -110,6 +125,7 @@ class PtyEndpoint(_Endpoint):
     """A pseudo-terminal in raw mode behind a symlink that survives reopening."""
 
     name = "pty"
+    source = 1
 
     def __init__(self, log: FaultLog, link_path: Path) -> None:
         super().__init__(log)
@@ -202,6 +218,7 @@ class TcpEndpoint(_Endpoint):
         self.port = self.server.getsockname()[1]
         self.client: socket.socket | None = None
         self.accepting = True
+        self.source = 1  # a new id per client (2, 3, ...), so a new host is not the old one
 
     @property
     def url(self) -> str:
@@ -227,6 +244,7 @@ class TcpEndpoint(_Endpoint):
         conn.setblocking(False)
         conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
         self.client = conn
+        self.source += 1
 
     def read(self) -> bytes:
         if self.client is None:
@@ -272,7 +290,7 @@ class SimulatorServer:
         log_stream=None,
     ) -> None:
         if port_file is None and tcp_port is None:
-            raise ValueError("--port-file or --tcp is required: nowhere to serve the device")
+            raise ValueError("port_file = tcp_port = None is not allowed: nowhere to serve")
         self.log = FaultLog(log_stream)
         self.plan = plan if plan is not None else FaultPlan()
         self.clock = MonotonicClock()
@@ -289,21 +307,24 @@ class SimulatorServer:
         self._schedule = self.plan.timed_events()
         self._watchdog_vent = None  # the firmware's last watchdog vent already logged
         self.endpoints: list = []
+        self._present_sources: set[int] = set()
         self._tmpdir = None
         self.port_file = Path(port_file) if port_file is not None else None
         self.pty: PtyEndpoint | None = None
         self.tcp: TcpEndpoint | None = None
-        if tcp_port is not None:
-            self.tcp = TcpEndpoint(self.log, tcp_port)
-            self.endpoints.append(self.tcp)
-        if self.port_file is not None:
-            self._tmpdir = tempfile.mkdtemp(prefix="pasoro-sim-")
-            self.pty = PtyEndpoint(self.log, Path(self._tmpdir) / "tty")
-            self.pty.open()
-            self.endpoints.append(self.pty)
-            tmp = self.port_file.with_name(self.port_file.name + ".tmp")
-            tmp.write_text(str(self.pty.link_path) + "\n")
-            os.replace(tmp, self.port_file)
+        try:
+            if tcp_port is not None:
+                self.tcp = TcpEndpoint(self.log, tcp_port)
+                self.endpoints.append(self.tcp)
+            if self.port_file is not None:
+                self._tmpdir = tempfile.mkdtemp(prefix="pasoro-sim-")
+                self.pty = PtyEndpoint(self.log, Path(self._tmpdir) / "tty")
+                self.pty.open()
+                self.endpoints.append(self.pty)
+                self._write_port_file()
+        except BaseException:
+            self.close(remove_port_file=False)  # no stray pty, temporary directory or socket
+            raise
         self.started = threading.Event()
         self._status(
             "serving",
@@ -311,6 +332,17 @@ class SimulatorServer:
             pts=self.pty.slave_path if self.pty else None,
             url=self.tcp.url if self.tcp else None,
         )
+
+    def _write_port_file(self) -> None:
+        """Atomically (a reader never sees half a path); the temporary file never stays."""
+        tmp = self.port_file.with_name(self.port_file.name + ".tmp")
+        try:
+            tmp.write_text(str(self.pty.link_path) + "\n")
+            os.replace(tmp, self.port_file)
+        except BaseException:
+            with contextlib.suppress(OSError):
+                tmp.unlink()
+            raise
 
     @property
     def port_path(self) -> str | None:
@@ -324,7 +356,8 @@ class SimulatorServer:
         return self.clock.now_us() / 1e6
 
     # --- device output --------------------------------------------------------------------
-    def _on_device_frame(self, frame: bytes) -> None:
+    def _on_device_frame(self, frame: bytes, to: int | None = None) -> None:
+        del to  # every host sees every frame (see the module docstring)
         t_s = self._now_s()
         if self._awaiting_host_since is not None and self._host_back():
             self._log_disconnect(t_s)
@@ -370,12 +403,11 @@ class SimulatorServer:
         self._close_at = t_s + DISCONNECT_DRAIN_S
         self._down_seqs = []
         for k, endpoint in enumerate(self.endpoints):
-            # Frames queued but not yet written are cut off too (a partly written head
+            # Frames queued but not yet written are cut off too (a partly written frame
             # still goes out whole): they count as lost.
-            keep = 1 if endpoint.offset else 0
-            cut = list(endpoint.pending)[keep:]
-            while len(endpoint.pending) > keep:
-                endpoint.pending_bytes -= len(endpoint.pending.pop())
+            cut = list(endpoint.pending)
+            endpoint.pending.clear()
+            endpoint.pending_bytes = 0
             if k == len(self.endpoints) - 1:
                 self._down_seqs.extend(frame_seq(f) for f in cut)
         if self.tcp is not None:
@@ -428,6 +460,7 @@ class SimulatorServer:
                 if not stalled:
                     self._pump_input()
                 self.firmware.step()
+                self._release_gone_hosts()
                 self._log_watchdog_vent()
                 if not stalled:
                     for endpoint in self.endpoints:
@@ -454,7 +487,14 @@ class SimulatorServer:
                 endpoint.accept()
             data = endpoint.read()
             if data:
-                self.hal.rx.extend(data)
+                self.hal.feed(endpoint.source, data)
+
+    def _release_gone_hosts(self) -> None:
+        """A host whose port closed (or was cut) controls nothing any more."""
+        present = {e.source for e in self.endpoints if e.connected}
+        for source in self._present_sources - present:
+            self.firmware.release(source)
+        self._present_sources = present
 
     def _wait(self, stalled: bool) -> None:
         timeout = self.firmware.time_to_next_event_us() / 1e6
@@ -469,20 +509,20 @@ class SimulatorServer:
                 fd = endpoint.fileno_read()
                 if fd is not None:
                     readers.append(fd)
-                    if endpoint.pending and endpoint.writable:
+                    if endpoint.has_output and endpoint.writable:
                         writers.append(fd)
             if self.tcp is not None and self.tcp.accepting:
                 readers.append(self.tcp.server.fileno())
         with contextlib.suppress(OSError, ValueError):
             select.select(readers, writers, [], timeout)
 
-    def close(self) -> None:
+    def close(self, remove_port_file: bool = True) -> None:
         if self._awaiting_host_since is not None or self._down_until is not None:
             self._log_disconnect(self._now_s())  # the host never came back
         for endpoint in self.endpoints:
             with contextlib.suppress(OSError):
                 endpoint.close()
-        if self.port_file is not None:
+        if self.port_file is not None and remove_port_file:
             with contextlib.suppress(FileNotFoundError):
                 self.port_file.unlink()
         if self._tmpdir is not None:
@@ -498,7 +538,7 @@ class SimulatorServer:
             "uptime_s": round(self._now_s(), 3),
             "frames_sent": fw.tx_frames,
             "host_frames_received": fw.rx_frames,
-            "host_frame_errors": fw.decoder.errors,
+            "host_frame_errors": fw.decoder_errors,
             "control_overruns": fw.control_overruns,
             "sample_overruns": fw.sample_overruns,
             "faults_injected": dict(self.log.counts),

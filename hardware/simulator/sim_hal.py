@@ -5,7 +5,10 @@ Time comes from a clock object (``VirtualClock`` in tests, ``MonotonicClock`` wh
 (exactly, see ``pneumatics``) whenever the firmware touches it. The platform follows the
 quasi-static response of the true pressures through a first-order lag (``tau_platform_s``);
 its rotation comes from ``model.pose.platform_pose``, the gyro sees the body rate between
-two platform updates, the accelerometer the tilted gravity. Sensor failures and a stuck
+two platform updates, the accelerometer the tilted gravity. The platform is updated at most
+every ``PLATFORM_PERIOD_S`` (5 ms, a sixth of its 30 ms lag): the model and the pose cost
+about 0.3 ms each time, and at 1 kHz every sample would otherwise pay it, which a loaded
+2-core machine cannot afford in real time. Sensor failures and a stuck
 valve can be injected (``fail_sensor``, ``stick_valve``).
 """
 
@@ -25,6 +28,9 @@ from hardware.simulator.sensors import (
     Ultrasonic,
     beam_distance_mm,
 )
+
+#: Shortest interval between two platform updates, s.
+PLATFORM_PERIOD_S = 0.005
 
 SENSOR_NAMES = ("pressure0", "pressure1", "pressure2", "distance", "imu", "force0", "force1",
                 "force2")
@@ -63,9 +69,10 @@ class SimHal(Hal):
         self.imu = Imu(rng)
         self.force_sensors = [ForceSensor(rng) for _ in range(3)]
         self.tau_platform_s = tau_platform_s
-        self.rx = bytearray()  # host -> device bytes not yet read by the firmware
+        self.rx = bytearray()  # host -> device bytes of source 0 not yet read by the firmware
+        self.rx_sources: dict[int, bytearray] = {}  # the same for other sources (pty, TCP)
         self.tx = bytearray()  # device -> host bytes when no sink is set
-        self.tx_sink = None  # callable(bytes) taking every uart_write
+        self.tx_sink = None  # callable(bytes, to) taking every frame; to = source or None
         self.vent_log: list[tuple[int, int, bool]] = []  # (clock us, channel, opened)
         self._last_us = clock.now_us()
         first = response.evaluate((0.0, 0.0, 0.0))
@@ -104,7 +111,7 @@ class SimHal(Hal):
     def _update_platform(self) -> None:
         now = self._sync()
         dt_s = (now - self._platform_us) / 1e6
-        if dt_s < 1e-3:  # at most 1 kHz platform updates
+        if dt_s < PLATFORM_PERIOD_S:
             return
         r = self.response.evaluate(self.true_pressures_kpa())
         target = np.array(
@@ -191,9 +198,24 @@ class SimHal(Hal):
         self.rx = bytearray()
         return data
 
+    def feed(self, source: int, data: bytes) -> None:
+        """Bytes from the host on ``source`` (the server's endpoints have their own ids)."""
+        self.rx_sources.setdefault(source, bytearray()).extend(data)
+
+    def uart_read_all(self):
+        out = [(0, self.uart_read())]
+        for source, buf in self.rx_sources.items():
+            if buf:
+                out.append((source, bytes(buf)))
+                buf.clear()
+        return out
+
     def uart_write(self, data):
+        self.uart_reply(data, None)
+
+    def uart_reply(self, data, source):
         if self.tx_sink is not None:
-            self.tx_sink(bytes(data))
+            self.tx_sink(bytes(data), source)
         else:
             self.tx.extend(data)
 

@@ -1,6 +1,6 @@
 """Test helpers of the host tests: the real simulator over a real pty.
 
-``simulator_process`` runs ``python -m hardware.simulator`` as its own process (its real-time
+``simulator_process`` runs ``python -m hardware.simulator.serve`` as its own process (its real-time
 loop then does not share a GIL with the host under test: the realistic set-up, and robust on
 a loaded 2-core machine); its fault log is parsed from its stderr JSON lines.
 ``simulator`` runs it on a thread of this process, for tests that inspect the firmware and
@@ -75,8 +75,10 @@ class SimProcess:
         self.events: list[dict] = []
         self.watchdog_vents: list[dict] = []  # {"t_s", "since_host_ms"} per watchdog vent
         self.summary: dict = {}
-        cmd = [sys.executable, "-m", "hardware.simulator", "--port-file", str(self.port_file),
-               "--seed", str(seed), "--faults", faults, *extra]
+        spec = {"port_file": str(self.port_file), "seed": seed, "faults": faults}
+        for flag, value in zip(extra[::2], extra[1::2], strict=True):  # ["--tcp", "0", ...]
+            spec[flag.lstrip("-").replace("-", "_")] = json.loads(value)
+        cmd = [sys.executable, "-m", "hardware.simulator.serve", json.dumps(spec)]
         with open(self.log_path, "w") as log:
             self.proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=log, text=True,
                                          env=dict(os.environ, PYTHONUNBUFFERED="1"))

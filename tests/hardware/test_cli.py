@@ -80,15 +80,37 @@ def test_bad_inputs_exit_2_with_one_line(tmp_path, capsys):
     assert not_db.read_text().startswith("operator notes")  # left as it was
 
 
-def test_unreachable_port_fails_with_exit_1_and_records_a_failed_run(tmp_path, capsys):
+def _free_port() -> int:
+    import socket
+
+    with socket.socket() as sock:
+        sock.bind(("127.0.0.1", 0))
+        return sock.getsockname()[1]
+
+
+def test_bad_ports_are_refused_before_any_run_is_recorded(tmp_path, capsys):
+    """Issue 9 item 16: every kind of bad port exits 2 naming its flag; the database gets no
+    run (it is not even created)."""
+    nowhere = tmp_path / "nowhere.txt"
+    nowhere.write_text(str(tmp_path / "no-such-pty") + "\n")
+    empty = tmp_path / "empty.txt"
+    empty.write_text("")
+    cases = [
+        (["--port-file", str(nowhere)], "--port-file = "),
+        (["--port-file", str(tmp_path / "missing.txt")], "no such file"),
+        (["--port-file", str(empty)], "the file is empty"),
+        (["--port", "/dev/null"], "--port = '/dev/null' is not allowed"),
+        (["--port", f"socket://127.0.0.1:{_free_port()}"], "--port = 'socket://"),
+        (["--port", "bogus://x"], "--port = 'bogus://x' is not allowed"),
+        (["--port", "/nonexistent/tty"], "--port = '/nonexistent/tty' is not allowed"),
+    ]
     db = tmp_path / "r.db"
-    code = run(["rig", "run", "step", "--port", "/nonexistent/tty", "--db", str(db),
-                "--no-progress"])
-    assert code == 1
-    assert "cannot open /nonexistent/tty" in capsys.readouterr().err
-    with RunDatabase(db) as d:
-        (r,) = d.list_runs()
-        assert r.exit_status == "fail"
+    for port_args, match in cases:
+        code = run(["rig", "run", "step", *port_args, "--db", str(db), "--no-progress"])
+        err = capsys.readouterr().err
+        assert code == 2, (port_args, err)
+        assert match in err and err.count("\n") == 1, (port_args, err)
+        assert not db.exists() or RunDatabase(db).list_runs() == []
 
 
 def test_subprocess_runs_json(tmp_path):

@@ -13,10 +13,10 @@ import time
 import pytest
 
 from hardware.host import CommandRefusedError, Rig
+from hardware.plans import PlanParameters
+from hardware.plans.runner import run_protocol
 from hardware.protocol import wire
 from hardware.protocol.messages import SetPressure
-from hardware.protocols import PlanParameters
-from hardware.protocols.runner import run_protocol
 from hardware.simulator.server import DISCONNECT_DRAIN_S
 from tests.hardware.host_sim import events, gap_seqs, sample_seqs, simulator_process
 
@@ -55,7 +55,7 @@ def test_corrupt_and_drop_lose_exactly_the_injected_frames(tmp_path):
     db = tmp_path / "runs.db"
     lo, hi = _received_span(db, res["run_id"])
     injected = _injected_in(sim, lo, hi)
-    assert len(injected) >= 5  # the scenario really injected something
+    assert len(injected) >= 3  # the scenario really injected something (2 % of ~400 frames)
     assert gap_seqs(db, res["run_id"]) == injected
     # every frame that arrived intact is a recorded sample or a non-sample frame
     seqs = sample_seqs(db, res["run_id"])

@@ -16,6 +16,7 @@ import pytest
 
 REPO = Path(__file__).resolve().parents[2]
 BOARD_FILES = [
+    "hardware/limits.py",
     "hardware/protocol/crc.py",
     "hardware/protocol/framing.py",
     "hardware/protocol/wire.py",
@@ -25,8 +26,8 @@ BOARD_FILES = [
     "hardware/firmware/pressure_loop.py",
     "hardware/firmware/main.py",
 ]
-MICROPYTHON_MODULES = {"struct", "math", "time", "machine"}
-OUR_MODULES = {"crc", "framing", "wire", "config", "device", "hal", "pressure_loop"}
+MICROPYTHON_MODULES = {"struct", "math", "time", "machine", "binascii"}
+OUR_MODULES = {"limits", "crc", "framing", "wire", "config", "device", "hal", "pressure_loop"}
 
 
 @pytest.mark.parametrize("path", BOARD_FILES)

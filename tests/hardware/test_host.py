@@ -134,7 +134,7 @@ def test_protocol_version_mismatch_is_a_clear_error():
 
 
 def test_host_limit_above_device_limit_is_refused(device):
-    with pytest.raises(ValueError, match=r"--max-kpa = 70 is not allowed.*60 kPa"):
+    with pytest.raises(ValueError, match=r"max_kpa = 70 is not allowed.*60 kPa"):
         Rig(device.path, max_kpa=70).connect()
 
 

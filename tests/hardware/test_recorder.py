@@ -37,7 +37,7 @@ def test_wal_mode_and_schema_version(tmp_path):
     raw.execute("UPDATE meta SET value='99' WHERE key='schema_version'")
     raw.commit()
     raw.close()
-    with pytest.raises(RuntimeError, match="schema_version = 99"):
+    with pytest.raises(ValueError, match="schema_version = 99"):
         RunDatabase(path)
 
 
@@ -84,7 +84,7 @@ def test_export_csv_round_trip(tmp_path):
     assert float(data[5]["alpha_deg"]) == 2.5
     assert float(data[3]["host_time"]) == 1003.0
     assert data[0]["force1_n"] == ""  # no calibration -> empty, not 0
-    with pytest.raises(ValueError, match="--run = 7"):
+    with pytest.raises(ValueError, match="run = 7"):
         db.export_csv(7, out)
 
 

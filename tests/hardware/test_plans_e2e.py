@@ -18,8 +18,8 @@ import time
 
 import pytest
 
-from hardware.protocols import PlanParameters, build_plan
-from hardware.protocols.runner import run_protocol
+from hardware.plans import PlanParameters, build_plan
+from hardware.plans.runner import run_protocol
 from hardware.recorder import RunDatabase
 from hardware.simulator.response import ModelResponse
 from tests.hardware.host_sim import events, gap_seqs, simulator, simulator_process

@@ -20,6 +20,8 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass, field, replace
 
+from hardware import limits
+
 PROTOCOLS = ("single-sweep", "double-sweep", "hold-sweep", "step", "blocked-force")
 
 #: Minimum dwell: the device's slew limit (100 kPa/s) and valve lag need some time to settle.
@@ -48,7 +50,7 @@ class PlanPoint:
 class PlanParameters:
     """Inputs of every protocol (kPa, s; groups are the paper's 1, 2, 3)."""
 
-    max_kpa: float = 30.0
+    max_kpa: float = limits.PLAN_MAX_KPA
     step_kpa: float = 5.0
     dwell_s: float = 2.0
     groups: tuple[int, ...] = ()
@@ -90,7 +92,7 @@ class _Builder:
 
     def add(self, targets: list[float], label: str, dwell_s: float | None = None) -> None:
         if len(self.points) >= MAX_POINTS:
-            raise ValueError(f"plan points > {MAX_POINTS} is not allowed: use a larger --step-kpa")
+            raise ValueError(f"plan points > {MAX_POINTS} is not allowed: use a larger step_kpa")
         t = (float(targets[0]), float(targets[1]), float(targets[2]))
         self.points.append(
             PlanPoint(len(self.points), t, self.dwell_s if dwell_s is None else dwell_s, label)
@@ -100,15 +102,15 @@ class _Builder:
 def _check_positive(name: str, value: float, upper: float | None = None) -> None:
     if not math.isfinite(value) or value <= 0 or (upper is not None and value > upper):
         limit = f"0 < {name} <= {upper:g}" if upper is not None else f"{name} > 0"
-        raise ValueError(f"--{name.replace('_', '-')} = {value} is not allowed: {limit}")
+        raise ValueError(f"{name} = {value} is not allowed: {limit}")
 
 
 def _check_groups(groups: tuple[int, ...], count: int | None, what: str) -> tuple[int, ...]:
     if any(g not in (1, 2, 3) for g in groups) or len(set(groups)) != len(groups):
-        raise ValueError(f"--groups = {list(groups)} is not allowed: distinct groups from 1, 2, 3")
+        raise ValueError(f"groups = {list(groups)} is not allowed: distinct groups from 1, 2, 3")
     if count is not None and len(groups) != count:
         raise ValueError(
-            f"--groups = {list(groups)} is not allowed: {what} needs exactly {count} group(s)"
+            f"groups = {list(groups)} is not allowed: {what} needs exactly {count} group(s)"
         )
     return groups
 
@@ -126,10 +128,10 @@ def build_plan(protocol: str, p: PlanParameters) -> list[PlanPoint]:
     """The validated plan of ``protocol``; ``ValueError`` names the bad flag before any I/O."""
     if protocol not in PROTOCOLS:
         raise ValueError(f"PROTOCOL = {protocol!r} is not allowed: one of {', '.join(PROTOCOLS)}")
-    _check_positive("max_kpa", p.max_kpa, 200.0)
+    _check_positive("max_kpa", p.max_kpa, limits.CEILING_KPA)
     _check_positive("step_kpa", p.step_kpa, p.max_kpa)
     if not (math.isfinite(p.dwell_s) and MIN_DWELL_S <= p.dwell_s <= 3600):
-        raise ValueError(f"--dwell-s = {p.dwell_s} is not allowed: {MIN_DWELL_S} to 3600 s")
+        raise ValueError(f"dwell_s = {p.dwell_s} is not allowed: {MIN_DWELL_S} to 3600 s")
     p = p.resolved(protocol)
     b = _Builder(p.dwell_s)
     zero = [0.0, 0.0, 0.0]
@@ -143,11 +145,11 @@ def build_plan(protocol: str, p: PlanParameters) -> list[PlanPoint]:
     elif protocol == "hold-sweep":
         hold, sweep = _check_groups(p.groups, 2, protocol)
         if not p.hold_kpa:
-            raise ValueError("--hold-kpa = [] is not allowed: give at least one level")
+            raise ValueError("hold_kpa = [] is not allowed: give at least one level")
         for h in p.hold_kpa:
             if not (math.isfinite(h) and 0 < h <= p.max_kpa):
                 raise ValueError(
-                    f"--hold-kpa = {h} is not allowed: 0 < hold <= --max-kpa ({p.max_kpa:g})"
+                    f"hold_kpa = {h} is not allowed: 0 < hold <= max_kpa ({p.max_kpa:g})"
                 )
             for level in sweep_levels(p.max_kpa, p.step_kpa):
                 t = [0.0, 0.0, 0.0]
@@ -156,7 +158,7 @@ def build_plan(protocol: str, p: PlanParameters) -> list[PlanPoint]:
     elif protocol == "step":
         groups = _check_groups(p.groups, None, protocol)
         if not groups:
-            raise ValueError("--groups = [] is not allowed: step needs at least one group")
+            raise ValueError("groups = [] is not allowed: step needs at least one group")
         level = p.max_kpa if p.step_to_kpa is None else p.step_to_kpa
         _check_positive("step_to_kpa", level, p.max_kpa)
         b.add([level if ch + 1 in groups else 0.0 for ch in range(3)], f"step up to {level:g} kPa")
@@ -164,15 +166,15 @@ def build_plan(protocol: str, p: PlanParameters) -> list[PlanPoint]:
         _check_groups((p.base_group,), 1, "the base group")
         if not (math.isfinite(p.base_kpa) and 0 < p.base_kpa < p.max_kpa):
             raise ValueError(
-                f"--base-kpa = {p.base_kpa} is not allowed: 0 < base < --max-kpa ({p.max_kpa:g})"
+                f"base_kpa = {p.base_kpa} is not allowed: 0 < base < max_kpa ({p.max_kpa:g})"
             )
         if not p.group_sets:
-            raise ValueError("--group-sets = [] is not allowed: give at least one set")
+            raise ValueError("group_sets = [] is not allowed: give at least one set")
         base = [0.0, 0.0, 0.0]
         base[p.base_group - 1] = p.base_kpa
         fixture = p.dwell_s if p.fixture_s is None else p.fixture_s
         if not (math.isfinite(fixture) and fixture >= MIN_DWELL_S):
-            raise ValueError(f"--fixture-s = {fixture} is not allowed: >= {MIN_DWELL_S} s")
+            raise ValueError(f"fixture_s = {fixture} is not allowed: >= {MIN_DWELL_S} s")
         b.add(base, f"bend with group {p.base_group} at {p.base_kpa:g} kPa: fix the plate", fixture)
         for gs in p.group_sets:
             gs = _check_groups(tuple(gs), None, "a group set")

@@ -5,8 +5,8 @@ from __future__ import annotations
 import pytest
 
 from hardware.host import check_setpoints
-from hardware.protocols import PlanParameters, build_plan
-from hardware.protocols.plans import sweep_levels
+from hardware.plans import PlanParameters, build_plan
+from hardware.plans.plans import sweep_levels
 
 
 def targets(protocol, **kw):
@@ -66,17 +66,17 @@ def test_resolved_parameters_name_the_default_groups():
     ("protocol", "kw", "match"),
     [
         ("twist", {}, "PROTOCOL = 'twist'"),
-        ("single-sweep", {"max_kpa": -1}, "--max-kpa = -1"),
-        ("single-sweep", {"step_kpa": 0}, "--step-kpa = 0"),
-        ("single-sweep", {"dwell_s": 0.0}, "--dwell-s = 0.0"),
+        ("single-sweep", {"max_kpa": -1}, "max_kpa = -1"),
+        ("single-sweep", {"step_kpa": 0}, "step_kpa = 0"),
+        ("single-sweep", {"dwell_s": 0.0}, "dwell_s = 0.0"),
         ("single-sweep", {"groups": (1, 2)}, "exactly 1 group"),
-        ("double-sweep", {"groups": (1, 4)}, r"--groups = \[1, 4\]"),
-        ("hold-sweep", {"hold_kpa": (10, 50)}, "--hold-kpa = 50"),
-        ("step", {"step_to_kpa": 31}, "--step-to-kpa = 31"),
-        ("blocked-force", {"base_kpa": 30}, "--base-kpa = 30"),
+        ("double-sweep", {"groups": (1, 4)}, r"groups = \[1, 4\]"),
+        ("hold-sweep", {"hold_kpa": (10, 50)}, "hold_kpa = 50"),
+        ("step", {"step_to_kpa": 31}, "step_to_kpa = 31"),
+        ("blocked-force", {"base_kpa": 30}, "base_kpa = 30"),
     ],
 )
-def test_bad_plan_inputs_name_the_flag(protocol, kw, match):
+def test_bad_plan_inputs_name_the_field(protocol, kw, match):
     with pytest.raises(ValueError, match=match):
         build_plan(protocol, PlanParameters(**kw))
 
