@@ -158,9 +158,14 @@ def _inspect(conn: sqlite3.Connection, path: str | os.PathLike) -> bool:
 
 def open_readonly(path: str | os.PathLike) -> sqlite3.Connection:
     """A read-only connection; on read-only media (no -shm can be made) an immutable one."""
-    uri = Path(path).resolve().as_uri()
+    p = Path(path).resolve()
+    uri = p.as_uri()
     last: Exception | None = None
-    for query in ("?mode=ro", "?mode=ro&immutable=1"):
+    # Without a -wal file no writer is active and all is checkpointed: immutable reads create
+    # no -wal/-shm beside an archive. With one, a writer may be live: read through the WAL.
+    wal = p.with_name(p.name + "-wal").exists()
+    queries = ("?mode=ro", "?mode=ro&immutable=1") if wal else ("?mode=ro&immutable=1",)
+    for query in queries:
         try:
             conn = sqlite3.connect(uri + query, uri=True, timeout=30.0, isolation_level=None)
             conn.execute("SELECT COUNT(*) FROM sqlite_master").fetchone()
@@ -292,7 +297,8 @@ class RunDatabase:
             probe.close()
         if check != ["ok"]:
             raise DatabaseRefusedError(
-                p, f"it is damaged (quick_check: {'; '.join(check)[:200]}); nothing was "
+                p, f"it is damaged (quick_check: {' '.join(' '.join(check).split())[:200]}); "
+                "nothing was "
                 "written: recover what it holds with `sqlite3 FILE .recover`, record into a "
                 "new file")
 
@@ -417,6 +423,24 @@ class RunDatabase:
 
     def mark_stale_runs(self, stale_after_s: float = 30.0) -> list[int]:
         """Mark ``running`` runs whose writer is gone as ``interrupted``; return their ids."""
+        stale = self.stale_runs(stale_after_s)
+        for run_id in stale:
+            last = self.conn.execute(
+                "SELECT MAX(t) FROM (SELECT MAX(host_time) AS t FROM samples WHERE run_id=?"
+                " UNION ALL SELECT MAX(host_time) FROM events WHERE run_id=?"
+                " UNION ALL SELECT heartbeat_time FROM runs WHERE id=?)",
+                (run_id, run_id, run_id),
+            ).fetchone()[0]
+            self.conn.execute(
+                "UPDATE runs SET exit_status='interrupted', stop_time=?, exit_detail="
+                "'writer process ended without closing the run' WHERE id=?",
+                (last, run_id),
+            )
+        return stale
+
+    def stale_runs(self, stale_after_s: float = 30.0) -> list[int]:
+        """Ids of ``running`` runs whose writer is gone (read only: a read-only database
+        shows them as ``interrupted`` without marking them)."""
         host = socket.gethostname()
         now = time.time()
         stale = []
@@ -430,18 +454,6 @@ class RunDatabase:
                 dead = beat is None or now - float(beat) > stale_after_s
             if dead:
                 stale.append(int(run_id))
-        for run_id in stale:
-            last = self.conn.execute(
-                "SELECT MAX(t) FROM (SELECT MAX(host_time) AS t FROM samples WHERE run_id=?"
-                " UNION ALL SELECT MAX(host_time) FROM events WHERE run_id=?"
-                " UNION ALL SELECT heartbeat_time FROM runs WHERE id=?)",
-                (run_id, run_id, run_id),
-            ).fetchone()[0]
-            self.conn.execute(
-                "UPDATE runs SET exit_status='interrupted', stop_time=?, exit_detail="
-                "'writer process ended without closing the run' WHERE id=?",
-                (last, run_id),
-            )
         return stale
 
     def run(self, run_id: int, field: str = "run") -> dict[str, Any]:
@@ -468,9 +480,13 @@ class RunDatabase:
             " (SELECT COUNT(*) FROM events e WHERE e.run_id=r.id AND e.kind='fault'),"
             " r.start_time, r.stop_time, r.note, r.firmware_version FROM runs r ORDER BY r.id"
         ).fetchall()
+        stale = set(self.stale_runs()) if self.readonly else set()
         out = []
         for row in rows:
-            holes = self.holes(int(row[0]))
+            row = list(row)
+            if row[0] in stale:
+                row[2] = "interrupted"
+            holes = self.holes(int(row[0]), interrupted=row[0] in stale)
             out.append(RunSummary(*row, len(holes),
                                   sum(h["duration_s"] or 0.0 for h in holes)))
         return out
@@ -487,7 +503,7 @@ class RunDatabase:
         steps = [d for d in steps if d]
         return float(steps[len(steps) // 2]) if steps else None
 
-    def holes(self, run_id: int) -> list[dict[str, Any]]:
+    def holes(self, run_id: int, interrupted: bool = False) -> list[dict[str, Any]]:
         """Every hole in the run's time series, in order: an interval between consecutive
         samples (device clock, unwrapped) longer than 1.5 sample periods, with its cause
         (``overrun``: the device skipped slots; ``link``: frames lost on the way; ``resume``:
@@ -527,7 +543,7 @@ class RunDatabase:
                             "host_time": p_ht, "duration_s": duration, "cause": cause})
         status = self.conn.execute("SELECT exit_status FROM runs WHERE id=?",
                                    (run_id,)).fetchone()
-        if status and status[0] == "interrupted":
+        if interrupted or (status and status[0] == "interrupted"):
             last = self.conn.execute(
                 "SELECT seq, t_us, host_time FROM samples WHERE run_id=? ORDER BY rowid DESC "
                 "LIMIT 1", (run_id,)).fetchone()

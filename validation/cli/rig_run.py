@@ -35,6 +35,10 @@ def run_handler(args: argparse.Namespace) -> dict:
     files.output_file("--db", spec.db)
     with core_errors(RUN_FLAGS, db=spec.db):
         RunDatabase.check_writable(spec.db)  # before the port: nothing opened or written yet
+        if spec.resume is not None:
+            with RunDatabase(spec.db, readonly=True) as db:
+                db.run(spec.resume, field="resume")
+                db.check_resumable(spec.resume)
     calibration = read_calibration(spec.calibration) if spec.calibration else None
     params = None
     if spec.resume is None:
