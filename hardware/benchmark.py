@@ -103,11 +103,18 @@ def _stream_full(port_file: Path, seconds: float, rate_hz: int, tmp: Path, progr
     writer = SampleWriter(db_path, run_id)
     acq = Acquisition(writer, RigCalibration())
     overruns = 0
+    measuring = False
+
+    stamps: list[int] = []  # device times (u32 us) of the measured samples: first, last
 
     def on_sample(host_time, header, s):
         nonlocal overruns
         if s.status_bits & 0x20:
             overruns += 1
+        if measuring:
+            stamps[1:] = [header.t_us] if stamps else []
+            if not stamps:
+                stamps.append(header.t_us)
         acq.on_sample(host_time, header, s)
 
     rig = Rig(port_file=port_file, on_sample=on_sample, on_event=acq.on_event)
@@ -115,10 +122,13 @@ def _stream_full(port_file: Path, seconds: float, rate_hz: int, tmp: Path, progr
     rig.set_rate(rate_hz)
     time.sleep(0.5)  # let the new rate settle before measuring
     lost0, recv0, n0 = rig.sequence.lost, rig.sequence.received, acq.samples
+    measuring = True
     cpu0, wall0 = _cpu_s(), time.perf_counter()
     _wait_with_progress(seconds, progress, lambda: f"{acq.samples - n0} samples, "
                         f"{rig.sequence.lost - lost0} lost")
     cpu, wall = _cpu_s() - cpu0, time.perf_counter() - wall0
+    measuring = False
+    span_s = ((stamps[-1] - stamps[0]) % (1 << 32)) / 1e6 if len(stamps) == 2 else 0.0
     stats = result["stream_pty"] = {
         "seconds": wall,
         "samples": acq.samples - n0,
@@ -127,6 +137,8 @@ def _stream_full(port_file: Path, seconds: float, rate_hz: int, tmp: Path, progr
         "device_overruns": overruns,
         "decoder_errors": rig.decoder.errors,
         "rate_measured_hz": (acq.samples - n0) / wall,
+        # on the device's clock: what the device sent, not when a loaded host got it
+        "rate_device_hz": (acq.samples - n0 - 1) / span_s if span_s else None,
         "host_cpu_percent": 100.0 * cpu / wall,
     }
     try:

@@ -128,8 +128,10 @@ def test_bench_smoke_one_second_at_1khz(capsys):
     out = json.loads(capsys.readouterr().out)
     stream = out["stream_pty"]
     assert stream["frames_lost"] == 0 and out["zero_lost_frames"]
-    # arrival rate over 1 s of host wall time: bursts on a loaded machine blur it
-    assert stream["rate_measured_hz"] == pytest.approx(1000, rel=0.2)
+    # the rate on the device's clock (a loaded host receives in bursts, so its wall-clock
+    # arrival rate says little): 1 kHz unless the simulator itself skipped slots
+    assert stream["rate_device_hz"] == pytest.approx(1000, rel=0.02) or \
+        stream["device_overruns"] > 0
     assert out["set_pressure_ack_pty"]["n"] == 10 and out["set_pressure_ack_tcp"]["n"] == 10
     assert run(["rig", "bench", "--seconds", "0.5"]) == 2
     assert "--seconds = 0.5 is not allowed" in capsys.readouterr().err

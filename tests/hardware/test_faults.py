@@ -90,8 +90,10 @@ def test_disconnect_reconnects_and_loses_only_the_outage(tmp_path, transport):
     assert outage[0] - 5 <= a <= outage[0] and set(outage) <= lost
     # back-off <= 0.1 s + handshake; 0.3 s leaves room for a loaded CI machine
     assert b - outage[-1] < 0.3 * 200
-    # the point interrupted by the outage was held again in full
-    assert any("restart" in json.loads(d) for *_, d in events(db, run_id, "note"))
+    # the point interrupted by the outage was held again in full, once (issue 9 item 11:
+    # the reconnect and the device's CLEARED are one outage)
+    restarts = [d for *_, d in events(db, run_id, "note") if "restart" in json.loads(d)]
+    assert len(restarts) == 1
     assert len(events(db, run_id, "point_done")) == res["points_total"]
     # The device vented on lost heartbeats, within 500 ms (+ ticks + scheduling) of the
     # last host frame and during the outage. Its FAULT(HEARTBEAT_LOST) frame went out while
@@ -121,6 +123,10 @@ def test_stall_holds_bytes_device_vents_and_point_is_repeated(tmp_path):
     lost = [f for f in faults if f["code"] == wire.FAULT_HEARTBEAT_LOST]
     assert len(lost) == 1
     assert 500.0 <= lost[0]["value"] <= VENT_BOUND_MS + SCHEDULING_MARGIN_MS
+    # HEARTBEAT_LOST and its CLEARED are one vent: the point restarts once (item 11)
+    restarts = [d for *_, d in events(db, run_id, "note") if "restart" in json.loads(d)]
+    assert len(restarts) == 1
+    assert len(events(db, run_id, "point_done")) == res["points_total"]
 
 
 def test_heartbeat_loss_vents_within_500_ms(tmp_path):

@@ -157,6 +157,9 @@ def _signal_then_resume(server, tmp, sig):
         done_before = d.completed_points(run_id)
         assert d.run(run_id)["exit_status"] == "abort"
     assert 2 <= len(done_before) < 6
+    # the summary after Ctrl-C/SIGTERM matches the database (issue 9 item 12)
+    assert result["points_done"] == len(done_before)
+    assert sorted(p["point"] for p in result["points"]) == sorted(done_before)
 
     proc = _host(["--db", str(db), "--resume", str(run_id), "--no-progress"], tmp)
     out, err = proc.communicate(timeout=60)
