@@ -3,7 +3,8 @@ no final XOR. Check value ``crc16(b"123456789") == 0x29B1``.
 
 Table-driven, MicroPython-compatible (ints and a list only); on CPython the same CRC comes
 from ``binascii.crc_hqx`` (C, about 50 times faster: it matters at 1 kHz on a loaded host).
-Test vectors in PROTOCOL.md and ``tests/hardware/test_protocol_crc_cobs.py`` (checked there against ``crcmod`` too).
+Test vectors in PROTOCOL.md and ``tests/hardware/test_protocol_crc_cobs.py`` (checked
+there against ``crcmod`` too).
 """
 
 try:

@@ -163,8 +163,7 @@ def test_runs_and_export_open_read_only(tmp_path, capsys):
     assert json.loads(capsys.readouterr().out)["samples"] == 2000
     # nothing written beside the archive: no -wal/-shm, no stale-run marking, same bytes
     assert _digest(db) == digest
-    assert sorted(os.listdir(tmp_path)) == files_before + ["out"] or \
-        sorted(os.listdir(tmp_path)) == sorted([*files_before, "out"])
+    assert sorted(os.listdir(tmp_path)) == sorted([*files_before, "out"])
     # a read-only file (as on a read-only mount) opens too
     db.chmod(0o444)
     try:
