@@ -54,7 +54,8 @@ class Acquisition:
         self.samples = 0
         self.events = 0
         self.last: SampleRow | None = None
-        self._lock = threading.Lock()
+        self._lock = threading.RLock()
+        self._held: list | None = None  # samples waiting for the next point's start
         self._sums: dict[str, float] = {}
         self._counts: dict[str, int] = {}
         self._last_t32: int | None = None
@@ -72,9 +73,25 @@ class Acquisition:
             delta -= WRAP_US
         return self._t64 + delta
 
+    def hold(self) -> None:
+        """Hold the samples that arrive until :meth:`begin_point` (or :meth:`release`): while
+        a SET_PRESSURE is waiting for its ACK (a retry takes 250 ms), the point's start is not
+        known yet, and samples taken after it must carry its label."""
+        with self._lock:
+            if self._held is None:
+                self._held = []
+
+    def release(self) -> None:
+        """Process the held samples with the labels in effect (the point did not start)."""
+        with self._lock:
+            held, self._held = self._held, None
+            for item in held or ():
+                self._process(*item)
+
     def begin_point(self, index: int, start_t_us: int, dwell_s: float,
                     window_fraction: float) -> None:
-        """Point ``index`` took effect at device time ``start_t_us`` (the ACK's timestamp)."""
+        """Point ``index`` took effect at device time ``start_t_us`` (when the device applied
+        its set-point); held samples are labelled from that time on."""
         with self._lock:
             start = self.unwrap(start_t_us)
             end = start + round(dwell_s * 1e6)
@@ -83,6 +100,7 @@ class Acquisition:
             self._sums, self._counts = {}, {}
             self.latched_in_point = False
             self.point_complete.clear()
+            self.release()
 
     def _label(self, t64: int) -> int | None:
         """Point index of a sample taken at ``t64``; flags the point complete at its end.
@@ -104,6 +122,13 @@ class Acquisition:
 
     def on_sample(self, host_time: float, header: Header, s: Sample) -> None:
         with self._lock:
+            if self._held is not None:
+                self._held.append((host_time, header, s))
+                return
+            self._process(host_time, header, s)
+
+    def _process(self, host_time: float, header: Header, s: Sample) -> None:
+        with self._lock:  # re-entrant: begin_point processes held samples under it
             t64 = self.unwrap(header.t_us)
             self._last_t32, self._t64 = header.t_us, t64
             label = self._label(t64)

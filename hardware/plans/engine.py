@@ -154,11 +154,16 @@ class RunEngine:
             acq.note("point_start", {"point": point.index,
                                      "targets_kpa": list(point.targets_kpa),
                                      "label": point.label}, time.time())
+            acq.hold()  # samples wait for the start, known once the ACK (or STATUS) is in
             try:
                 self.rig.set_pressure(point.targets_kpa)
             except CommandRefusedError as exc:
+                acq.release()
                 if exc.reason == wire.NAK_FAULT_LATCHED:
                     raise self._latched_error(point) from exc
+                raise
+            except BaseException:
+                acq.release()
                 raise
             # the dwell runs on the device clock from when the device applied the set-point
             start_t_us = self.rig.last_applied_t_us

@@ -224,3 +224,30 @@ def test_long_rig_work_reports_progress_to_a_pipe(tmp_path):
     assert proc.returncode == 0, proc.stderr
     assert "[rest] 0.6/0.6" in proc.stderr  # a plain line, no terminal control codes
     assert "\x1b[" not in proc.stderr
+
+
+def test_step_rise_is_measured_from_the_application_when_the_ack_is_lost(tmp_path):
+    """Item 6 end to end: the ACK of point 1's SET_PRESSURE is lost; the point still starts at
+    the device's application, its rise is labelled point 1, and the 20 kPa step at the
+    100 kPa/s slew limit rises (10-90 %) in about 0.16 s plus the valve lag."""
+    seen = {"n": 0}
+    with simulator(tmp_path) as server:
+        inner = server.hal.tx_sink
+
+        def sink(frame: bytes, to=None) -> None:
+            header, msg = m.decode(frame)
+            if isinstance(msg, m.Ack) and msg.acked_type == wire.SET_PRESSURE \
+                    and not msg.unchanged:
+                seen["n"] += 1
+                if seen["n"] == 2:
+                    seen["dropped"] = header.t_us
+                    return
+            inner(frame, to)
+
+        server.hal.tx_sink = sink
+        res = run_protocol("step", None, tmp_path / "r.db",
+                           PlanParameters(max_kpa=30, step_to_kpa=20, dwell_s=1.0),
+                           port_file=tmp_path / "port.txt")
+    assert res["points"][1]["start_t_us"] == seen["dropped"]
+    up = res["step_response"][0]["p1_kpa"]
+    assert 0.12 <= up["rise_time_s"] <= 0.35  # 0.0 when timed from the retry's ACK
