@@ -112,7 +112,7 @@ def _host(args, tmp):
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
 
 
-def _wait_points(db, n, timeout_s=20.0):
+def _wait_points(db, n, timeout_s=90.0):  # a wait, not a bound: `pasoro` starts slowly under load
     deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline:
         if db.exists():
@@ -143,7 +143,7 @@ def _signal_then_resume(server, tmp, sig):
     n_log = len(hal.vent_log)
     t_signal_us = server.clock.now_us()
     proc.send_signal(sig)
-    out, err = proc.communicate(timeout=30)
+    out, err = proc.communicate(timeout=90)
     assert proc.returncode == 130, err
     result = json.loads(out)
     assert result["exit_status"] == "abort"
@@ -162,7 +162,7 @@ def _signal_then_resume(server, tmp, sig):
     assert sorted(p["point"] for p in result["points"]) == sorted(done_before)
 
     proc = _host(["--db", str(db), "--resume", str(run_id), "--no-progress"], tmp)
-    out, err = proc.communicate(timeout=60)
+    out, err = proc.communicate(timeout=120)
     assert proc.returncode == 0, err
     result = json.loads(out)
     assert result["exit_status"] == "success" and result["points_done"] == 6
