@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import importlib.metadata
+import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -46,14 +47,28 @@ def plan(spec: StudySpec, base_case: dict[str, Any], base_dir: str,
     return StudyPlan(spec, base_case, base_dir, points, cases)
 
 
+def load_plan(study_path: str | Path,
+              check_case: Callable[[dict[str, Any], str], None]) -> StudyPlan:
+    """Read the study file and its base case; every point's case checked before any work."""
+    from validation.edge import errors, files
+
+    spec_path = files.input_file("STUDY", study_path)
+    spec = errors.validate(StudySpec, files.read_toml("STUDY", spec_path))
+    case_path = (spec_path.parent / spec.study.case).resolve()
+    base_case = files.read_toml("study.case", files.input_file("study.case", case_path))
+    return plan(spec, base_case, str(case_path.parent), check_case)
+
+
 def execute(study: StudyPlan, out_dir: Path, *, workers: int | None = None,
             scheduler: str | None = None, plots: bool = True,
             progress: Callable[..., None] | None = None) -> dict[str, Any]:
     """Run the plan into ``out_dir`` (``results.sqlite``, ``results.parquet``, plots)."""
     out_dir.mkdir(parents=True, exist_ok=True)
     table = out_dir / "results.sqlite"
+    started = time.perf_counter()
     with StudyStore(table) as store:
         with dask_client(workers, scheduler) as client:
+            startup = time.perf_counter() - started
             outcome = run_points(client, study.points, study.cases, study.base_dir,
                                  list(study.spec.metrics.elongation_at_kpa), store,
                                  out_dir / "points", progress=progress)
@@ -72,6 +87,7 @@ def execute(study: StudyPlan, out_dir: Path, *, workers: int | None = None,
         "parquet": None if parquet is None else str(parquet),
         "plots": figures,
         "failures": failures,
+        "startup_s": startup,
         "wall_s": outcome.wall_s,
     }
 
