@@ -10,6 +10,7 @@ what was commanded: pressures with the set-points, the attitude with the simulat
 from __future__ import annotations
 
 import contextlib
+import json
 import math
 import os
 import subprocess
@@ -37,9 +38,10 @@ START_TIMEOUT_S = 30.0
 def _simulator(directory: Path, seed: int) -> Iterator[Path]:
     port_file = directory / "port.txt"
     log = open(directory / "sim-stderr.log", "w")  # noqa: SIM115 (closed below)
-    proc = subprocess.Popen([sys.executable, "-m", "hardware.simulator", "--port-file",
-                             str(port_file), "--seed", str(seed)], stdout=subprocess.DEVNULL,
-                            stderr=log, env=dict(os.environ, PYTHONUNBUFFERED="1"))
+    spec = json.dumps({"port_file": str(port_file), "seed": seed})  # a hardware.spec.SimulateSpec
+    proc = subprocess.Popen([sys.executable, "-m", "hardware.simulator.serve", spec],
+                            stdout=subprocess.DEVNULL, stderr=log,
+                            env=dict(os.environ, PYTHONUNBUFFERED="1"))
     try:
         deadline = time.monotonic() + START_TIMEOUT_S
         while not (port_file.exists() and port_file.read_text().strip()):
@@ -61,8 +63,8 @@ def _simulator(directory: Path, seed: int) -> Iterator[Path]:
 @cache
 def step_run(max_kpa: float = 20.0, dwell_s: float = 1.5, seed: int = 7) -> dict:
     """Run the ``step`` protocol (groups 1 and 3) on the simulator; the runner's summary."""
-    from hardware.protocols import PlanParameters
-    from hardware.protocols.runner import run_protocol
+    from hardware.plans import PlanParameters
+    from hardware.plans.runner import run_protocol
 
     with tempfile.TemporaryDirectory(prefix="pasoro-verify-rig-") as tmp:
         directory = Path(tmp)
@@ -72,7 +74,7 @@ def step_run(max_kpa: float = 20.0, dwell_s: float = 1.5, seed: int = 7) -> dict
                                   port_file=port_file, progress=False, note="pasoro verify")
     if result.get("exit_status") != "success":
         raise RuntimeError(f"the simulated run failed: {result.get('detail')}")
-    from hardware.protocols import build_plan
+    from hardware.plans import build_plan
 
     result["targets_kpa"] = [list(p.targets_kpa) for p in build_plan("step", params)]
     return result
