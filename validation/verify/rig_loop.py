@@ -1,6 +1,6 @@
 """Rig loop: a short step protocol on the simulated rig, recorded and compared with its command.
 
-The simulator (``python -m hardware.simulator``, its own process so its real-time loop does
+The simulator (``python -m hardware.simulator.serve``, its own process so its real-time loop does
 not share a GIL with the host) is driven through a pty by ``hardware``'s protocol runner into
 a run database in a temporary directory. The settled means of each point are compared with
 what was commanded: pressures with the set-points, the attitude with the simulator's response
