@@ -485,6 +485,9 @@ class Session:
             if self._stop.wait(delay):
                 return
             delay = min(MAX_BACKOFF_S, delay * 2)
+            # the device answers our HELLO with CLEARED(HEARTBEAT_LOST) before INFO: it
+            # belongs to this outage, which the reconnect below counts once
+            self._reconnected_at = time.monotonic()
             try:
                 # no input flush here: frames queued since the drop are data, not stale
                 self.transport.open(flush_input=False)
