@@ -15,6 +15,7 @@ from typing import Any
 from geometry import benchmark, spec
 from geometry.export import build_outputs
 from geometry.mold import build_for, export_mold_set, render_exploded
+from validation.cli import geometry_fea
 from validation.edge import files
 from validation.edge.errors import validate
 from validation.edge.progress import ProgressRenderer
@@ -121,7 +122,8 @@ _MOLD_FLAGS = (
 
 
 def register(group: argparse._SubParsersAction, common: argparse.ArgumentParser) -> None:
-    """Add ``build``, ``mold`` and ``bench`` to ``group`` (each with ``parents=[common]``)."""
+    """Add ``build``, ``mold``, ``bench`` and ``fea-mesh`` (:mod:`validation.cli.geometry_fea`)
+    to ``group`` (each with ``parents=[common]``)."""
     p = group.add_parser(
         "build",
         parents=[common],
@@ -185,6 +187,7 @@ def register(group: argparse._SubParsersAction, common: argparse.ArgumentParser)
     )
     b.add_argument("--no-peer", action="store_true", help="skip the Delaunay peer run")
     b.set_defaults(handler=_bench)
+    geometry_fea.register(group, common)  # fea-mesh: validation/cli/geometry_fea.py
 
 
 __all__ = ["register"]
