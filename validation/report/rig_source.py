@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import contextlib
 import hashlib
+import json
 import os
 import subprocess
 import sys
@@ -170,13 +171,13 @@ def write_model_table(path: Path, params: Any, step_kpa: float = 5.0,
 
 @contextlib.contextmanager
 def _simulator(table: Path, work: Path, seed: int) -> Iterator[Path]:
-    """``python -m hardware.simulator`` in its own process; yields the port file."""
+    """``python -m hardware.simulator.serve`` in its own process; yields the port file."""
     port_file = work / "port.txt"
     port_file.unlink(missing_ok=True)
     log = open(work / "simulator-stderr.log", "w")  # noqa: SIM115 - closed below
     proc = subprocess.Popen(
-        [sys.executable, "-m", "hardware.simulator", "--port-file", str(port_file),
-         "--seed", str(seed), "--response-table", str(table)],
+        [sys.executable, "-m", "hardware.simulator.serve",  # a hardware.spec.SimulateSpec
+         json.dumps({"port_file": str(port_file), "seed": seed, "response_table": str(table)})],
         stdout=subprocess.DEVNULL, stderr=log, env={**os.environ, "PYTHONUNBUFFERED": "1"})
     try:
         deadline = time.monotonic() + 60.0
@@ -204,8 +205,8 @@ def simulated_runs(work: Path, params: Any, progress: Callable | None = None,
 
     Returns the runs and the response table's provenance.
     """
-    from hardware.protocols.plans import PlanParameters
-    from hardware.protocols.runner import run_protocol
+    from hardware.plans.plans import PlanParameters
+    from hardware.plans.runner import run_protocol
 
     work.mkdir(parents=True, exist_ok=True)
     table = work / "response_table.csv"
