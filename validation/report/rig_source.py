@@ -68,7 +68,7 @@ def read_runs(db_path: Path, run_ids: list[int] | None = None,
         ids = run_ids if run_ids else [r.id for r in db.list_runs()]
         out = []
         for rid in ids:
-            meta = db.run(rid)  # ValueError naming --run for an unknown id
+            meta = db.run(rid, field="--run")  # ValueError naming --run for an unknown id
             points = [e["detail"] for e in db.events(rid, "point_done")]
             points.sort(key=lambda d: d.get("point", 0))
             # a run the report itself made on the simulator stays "simulated rig" when its
