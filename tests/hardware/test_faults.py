@@ -13,10 +13,10 @@ import time
 import pytest
 
 from hardware.host import CommandRefusedError, Rig
+from hardware.plans import PlanParameters
+from hardware.plans.runner import run_protocol
 from hardware.protocol import wire
 from hardware.protocol.messages import SetPressure
-from hardware.protocols import PlanParameters
-from hardware.protocols.runner import run_protocol
 from hardware.simulator.server import DISCONNECT_DRAIN_S
 from tests.hardware.host_sim import events, gap_seqs, sample_seqs, simulator_process
 
@@ -55,7 +55,7 @@ def test_corrupt_and_drop_lose_exactly_the_injected_frames(tmp_path):
     db = tmp_path / "runs.db"
     lo, hi = _received_span(db, res["run_id"])
     injected = _injected_in(sim, lo, hi)
-    assert len(injected) >= 5  # the scenario really injected something
+    assert len(injected) >= 3  # the scenario really injected something (2 % of ~400 frames)
     assert gap_seqs(db, res["run_id"]) == injected
     # every frame that arrived intact is a recorded sample or a non-sample frame
     seqs = sample_seqs(db, res["run_id"])
@@ -90,8 +90,10 @@ def test_disconnect_reconnects_and_loses_only_the_outage(tmp_path, transport):
     assert outage[0] - 5 <= a <= outage[0] and set(outage) <= lost
     # back-off <= 0.1 s + handshake; 0.3 s leaves room for a loaded CI machine
     assert b - outage[-1] < 0.3 * 200
-    # the point interrupted by the outage was held again in full
-    assert any("restart" in json.loads(d) for *_, d in events(db, run_id, "note"))
+    # the point interrupted by the outage was held again in full, once (issue 9 item 11:
+    # the reconnect and the device's CLEARED are one outage)
+    restarts = [d for *_, d in events(db, run_id, "note") if "restart" in json.loads(d)]
+    assert len(restarts) == 1
     assert len(events(db, run_id, "point_done")) == res["points_total"]
     # The device vented on lost heartbeats, within 500 ms (+ ticks + scheduling) of the
     # last host frame and during the outage. Its FAULT(HEARTBEAT_LOST) frame went out while
@@ -121,6 +123,10 @@ def test_stall_holds_bytes_device_vents_and_point_is_repeated(tmp_path):
     lost = [f for f in faults if f["code"] == wire.FAULT_HEARTBEAT_LOST]
     assert len(lost) == 1
     assert 500.0 <= lost[0]["value"] <= VENT_BOUND_MS + SCHEDULING_MARGIN_MS
+    # HEARTBEAT_LOST and its CLEARED are one vent: the point restarts once (item 11)
+    restarts = [d for *_, d in events(db, run_id, "note") if "restart" in json.loads(d)]
+    assert len(restarts) == 1
+    assert len(events(db, run_id, "point_done")) == res["points_total"]
 
 
 def test_heartbeat_loss_vents_within_500_ms(tmp_path):

@@ -18,8 +18,8 @@ import time
 
 import pytest
 
-from hardware.protocols import PlanParameters, build_plan
-from hardware.protocols.runner import run_protocol
+from hardware.plans import PlanParameters, build_plan
+from hardware.plans.runner import run_protocol
 from hardware.recorder import RunDatabase
 from hardware.simulator.response import ModelResponse
 from tests.hardware.host_sim import events, gap_seqs, simulator, simulator_process
@@ -112,7 +112,7 @@ def _host(args, tmp):
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
 
 
-def _wait_points(db, n, timeout_s=20.0):
+def _wait_points(db, n, timeout_s=90.0):  # a wait, not a bound: `pasoro` starts slowly under load
     deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline:
         if db.exists():
@@ -143,7 +143,7 @@ def _signal_then_resume(server, tmp, sig):
     n_log = len(hal.vent_log)
     t_signal_us = server.clock.now_us()
     proc.send_signal(sig)
-    out, err = proc.communicate(timeout=30)
+    out, err = proc.communicate(timeout=90)
     assert proc.returncode == 130, err
     result = json.loads(out)
     assert result["exit_status"] == "abort"
@@ -157,9 +157,12 @@ def _signal_then_resume(server, tmp, sig):
         done_before = d.completed_points(run_id)
         assert d.run(run_id)["exit_status"] == "abort"
     assert 2 <= len(done_before) < 6
+    # the summary after Ctrl-C/SIGTERM matches the database (issue 9 item 12)
+    assert result["points_done"] == len(done_before)
+    assert sorted(p["point"] for p in result["points"]) == sorted(done_before)
 
     proc = _host(["--db", str(db), "--resume", str(run_id), "--no-progress"], tmp)
-    out, err = proc.communicate(timeout=60)
+    out, err = proc.communicate(timeout=120)
     assert proc.returncode == 0, err
     result = json.loads(out)
     assert result["exit_status"] == "success" and result["points_done"] == 6
