@@ -164,17 +164,8 @@ def state_row(state: RigidBodyState) -> dict[str, Any]:
     }
 
 
-def rigid_step_fields(states: dict[str, RigidBodyState], specs: list[RigidBodySpec],
-                      top: str = "top") -> dict[str, Any]:
-    """The step row's ``rigid_bodies`` table, and ``elongation_mm`` (with its source) from
-    the axial translation of the first body tied to the boundary ``top``."""
+def rigid_step_fields(states: dict[str, RigidBodyState]) -> dict[str, Any]:
+    """The step row's ``rigid_bodies`` table (``elongation_mm`` is ``fea.run.elongation``'s)."""
     if not states:
         return {}
-    out: dict[str, Any] = {"rigid_bodies": {k: state_row(v) for k, v in states.items()}}
-    for spec in specs:
-        if top in spec.boundary_names and spec.name in states:
-            state = states[spec.name]
-            out["elongation_mm"] = float(state.translation_mm[AXIAL[state.analysis]])
-            out["elongation_source"] = f"rigid_body:{spec.name}"
-            break
-    return out
+    return {"rigid_bodies": {k: state_row(v) for k, v in states.items()}}

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -27,7 +27,7 @@ import numpy as np
 
 from fea.case import COMPONENTS, Case, build_materials
 from fea.case_reinforcement import build_reinforcements
-from fea.case_rigid import rigid_step_fields
+from fea.case_rigid import AXIAL, rigid_step_fields
 from fea.case_stages import body_path, pressure_path, stage_steps
 from fea.job import Job
 from fea.problem import (
@@ -39,6 +39,7 @@ from fea.problem import (
     StepResult,
     VolumeControl,
 )
+from fea.rigid_body import RigidBody
 
 #: Closed-form shape of each built-in geometry with one.
 CLOSED_FORM_SHAPE = {"thick_cylinder": "cylinder", "thick_sphere": "sphere"}
@@ -170,16 +171,19 @@ class MeanAxialDisplacement:
         return float((value * self.weight).sum() / self.weight.sum())
 
 
-def elongation(step: StepResult, top: MeanAxialDisplacement | None) -> tuple[float, str] | None:
+def elongation(step: StepResult, top: MeanAxialDisplacement | None,
+               rigid_bodies: Sequence[RigidBody] = ()) -> tuple[float, str] | None:
     """``(elongation_mm, elongation_source)`` of a step, or None if the region has no top.
 
-    The one place that decides the source: a rigid body tied to the top (add-ons put
-    ``step.extra["elongation"] = (value_mm, "rigid_body:NAME")``) wins over the area-weighted
-    mean axial displacement of boundary ``top`` (``"top_mean"``).
+    The one place that decides the source: the axial translation of the first rigid body
+    tied to boundary ``top`` (``"rigid_body:NAME"``) wins over the area-weighted mean axial
+    displacement of ``top`` (``"top_mean"``).
     """
-    if "elongation" in step.extra:
-        value, source = step.extra["elongation"]
-        return float(value), str(source)
+    states = step.extra.get("rigid_bodies", {})
+    for body in rigid_bodies:
+        if "top" in body.boundaries and body.name in states:
+            state = states[body.name]
+            return float(state.translation_mm[AXIAL[state.analysis]]), f"rigid_body:{body.name}"
     if top is None:
         return None
     return top(step.u), "top_mean"
@@ -208,10 +212,10 @@ def step_row(case: Case, step: StepResult, top: MeanAxialDisplacement | None = N
         force = float(np.asarray(step.reactions["x1"]).ravel()[0])
         row["stretch"] = 1.0 + step.load_factor * (case.load.stretch - 1.0)
         row["nominal_stress_kpa"] = force / area * 1000.0
-    found = elongation(step, top)
+    found = elongation(step, top, [rb.to_core() for rb in case.rigid_body])
     if found is not None:
         row["elongation_mm"], row["elongation_source"] = found
-    row.update(rigid_step_fields(step.extra.get("rigid_bodies", {}), case.rigid_body))
+    row.update(rigid_step_fields(step.extra.get("rigid_bodies", {})))
     row["reactions"] = {k: np.asarray(v).tolist() for k, v in step.reactions.items()}
     return row
 

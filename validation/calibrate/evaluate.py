@@ -79,13 +79,13 @@ def elongation_curve(solution: Any) -> tuple[list[float], list[float], str]:
     from fea.run import MeanAxialDisplacement, elongation
 
     region = solution.problem.region
-    if "top" not in region.boundaries and not any("elongation" in s.extra
-                                                  for s in solution.steps):
+    if "top" not in region.boundaries and not any(
+            "top" in body.boundaries for body in solution.problem.rigid_bodies):
         raise ValueError("the case has no boundary 'top' and no rigid top: no elongation")
     top = MeanAxialDisplacement(region, "top") if "top" in region.boundaries else None
     pressures, values, source = [], [], "none"
     for step in solution.steps:
-        found = elongation(step, top)
+        found = elongation(step, top, solution.problem.rigid_bodies)
         if found is None:
             continue
         pressures.append(max(step.pressures_mpa.values()) * 1000.0 if step.pressures_mpa else 0.0)

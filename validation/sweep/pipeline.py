@@ -88,7 +88,7 @@ def point_metrics(solution: Any, elongation_at_kpa: list[float]) -> dict[str, An
     metrics["max_principal_stretch"] = _max_principal_stretch(solution, last)
     metrics["radial_bulge_mm"] = _radial_bulge(solution, last)
     top = MeanAxialDisplacement(region, "top") if "top" in region.boundaries else None
-    found = [elongation(s, top) for s in steps]
+    found = [elongation(s, top, solution.problem.rigid_bodies) for s in steps]
     if all(f is not None for f in found):
         values = [f[0] for f in found]
         metrics["elongation_mm"] = values[-1]
@@ -105,19 +105,37 @@ def point_metrics(solution: Any, elongation_at_kpa: list[float]) -> dict[str, An
 
 
 def check_case(case: dict[str, Any], base_dir: str) -> None:
-    """A point's case must be a valid case file (``ValueError`` naming the key)."""
+    """A point's case must be a valid case file (``ValueError`` naming the key), checked
+    without meshing: a ``[part]`` table and its geometry are validated, and the rest of the
+    case is checked against the mesh the part will become."""
     from validation.cli.fea import case_from_dict
+    from validation.edge import errors
+    from validation.parts import PartSpec, part_parameters
 
+    if "part" in case:
+        if "geometry" in case:
+            raise ValueError("geometry is not allowed together with part: [part] makes the mesh")
+        spec = errors.validate(PartSpec, case["part"], prefix="part")
+        part_parameters(spec, Path(base_dir))
+        case = {k: v for k, v in case.items() if k != "part"}
+        case["geometry"] = {"kind": "mesh", "file": "part.msh", "analysis": spec.analysis}
     case_from_dict(case, base_dir=base_dir)
 
 
 def solve_case(case_dict: dict[str, Any], base_dir: str, workdir: str | None) -> Any:
-    """Mesh and solve a case dict (no pictures, no files but the mesh); the fea adapter."""
+    """Mesh and solve a case dict (no pictures, no files but the mesh); the fea adapter.
+
+    A ``[part]`` is meshed by :func:`validation.parts.resolve_part` into the study's shared
+    mesh cache (``<out>/meshes``, next to ``<out>/points/<key>``), so points with the same
+    geometry mesh once."""
     from fea import solve
     from fea.run import build_job, build_problem
     from validation.cli.fea import case_from_dict
     from validation.fea_run import case_region
+    from validation.parts import resolve_part
 
+    cache = None if workdir is None else Path(workdir).parent.parent / "meshes"
+    case_dict, _ = resolve_part(case_dict, base_dir, cache)
     case = case_from_dict(case_dict, base_dir=base_dir)
     mesh_path = None
     if workdir is not None and case.geometry.kind != "mesh":
