@@ -20,9 +20,10 @@ from typing import Any
 from validation.sweep.spec import Point
 from validation.sweep.store import StudyStore
 
-#: Environment of each local worker: one BLAS/MKL/OpenMP thread per process.
+#: Environment of each local worker: one BLAS/MKL/OpenMP thread per process, and no
+#: statistical profiler (it samples the task thread's stack every 10 ms).
 WORKER_ENV = {"OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1",
-              "MPLBACKEND": "Agg"}
+              "MPLBACKEND": "Agg", "DASK_DISTRIBUTED__WORKER__PROFILE__ENABLED": "False"}
 
 
 @dataclass
