@@ -30,6 +30,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
+from model.kinematics import PHASES_RAD
 from model.parameters import RobotParameters
 
 #: Thinnest silicone wall that still fills reliably when poured (mm).
@@ -395,8 +396,13 @@ class RobotGeometryParameters:
 
     @property
     def fae_phase_angles_rad(self) -> dict[int, float]:
-        """Phase angle of FAE i (paper numbering) about z (radians)."""
-        return {3: 0.0, 2: 2 * math.pi / 3, 1: 4 * math.pi / 3}
+        """Azimuth of FAE i (paper numbering) about z (radians), as ``model`` places it.
+
+        Eqs. (1)-(3) give L_i = L - R alpha cos(theta + phi_i) with phi = (240, 120, 0) deg
+        (``model.kinematics.PHASES_RAD``): FAE i is shortest when the platform bends towards
+        its own azimuth, so it stands at -phi_i: FAE 3 at 0, FAE 1 at 120, FAE 2 at 240 deg.
+        """
+        return {i: float(-PHASES_RAD[i - 1] % (2 * math.pi)) for i in (3, 2, 1)}
 
 
 DEFAULT_GEOMETRY = RobotGeometryParameters()

@@ -9,6 +9,7 @@ import pytest
 
 from geometry import profile, solids
 from geometry.parameters import FAEParameters, FAUParameters, RobotGeometryParameters
+from model import kinematics
 
 FAU = FAUParameters()
 
@@ -101,7 +102,12 @@ def test_robot_tags_and_fae_positions():
         assert {"base", "top"} <= names
         assert {"silicone", "coil", "platform_fixed", "platform_moving"} == set(built.volumes)
         R = params.robot.radius_mm
-        for i, phi in ((3, 0.0), (2, 2 * math.pi / 3), (1, 4 * math.pi / 3)):
+        # each FAE stands where the model's eqs. (1)-(3) make it shortest when the platform
+        # bends towards it (an independent reference for the numbering)
+        for i in (1, 2, 3):
+            lengths = [kinematics.lengths_from_attitude(math.radians(a), 0.5, 80.0, R)
+                       for a in range(360)]
+            phi = math.radians(int(np.argmin([L[i - 1] for L in lengths])))
             boxes = np.array(
                 [gmsh.model.getBoundingBox(2, s) for s in built.surfaces[f"cavity_E{i}_L2"]]
             )
