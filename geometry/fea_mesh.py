@@ -47,7 +47,7 @@ from geometry import coil_path, membrane, mesh, profile, solids
 from geometry.parameters import FAEParameters, RobotGeometryParameters
 
 #: Bumped when the mesh a given input produces changes (part of the input hash).
-FORMAT_VERSION = 2
+FORMAT_VERSION = 3
 KINDS = ("fau", "fae", "robot")
 ANALYSES = ("3d", "axisymmetric")
 #: Global element size (mm) of the shipped FEA meshes.
