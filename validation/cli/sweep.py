@@ -16,7 +16,6 @@ from typing import Any
 
 from validation.edge import files
 from validation.edge.progress import ProgressRenderer
-from validation.sweep import pipeline, study
 
 _SCHEDULER = re.compile(r"^(tcp|tls|inproc|ucx)://[\w.\-\[\]:]+$")
 
@@ -30,6 +29,8 @@ def _sweep(args: argparse.Namespace) -> dict[str, Any]:
     if args.bench and (args.workers is not None or args.scheduler is not None):
         raise ValueError("--bench is not allowed with --workers or --scheduler: it runs the "
                          "study on 1 and on 2 local workers itself")
+    from validation.sweep import pipeline, study  # fea and dask load only when a study runs
+
     plan = study.load_plan(args.study, pipeline.check_case)
     out = files.output_dir("--out", args.out)
     if args.bench:

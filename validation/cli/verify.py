@@ -11,7 +11,6 @@ import argparse
 from pathlib import Path
 
 from validation.edge.progress import ProgressRenderer
-from validation.verify import catalogue
 
 _STATUS = {"passed": "ok", "failed": "FAIL", "skipped": "skip", "error": "ERROR"}
 
@@ -65,6 +64,8 @@ def _cmd_verify(args: argparse.Namespace) -> dict:
     level = "full" if args.full else "quick"
     only = _patterns(args.only)
     results = _results_dir(args.results)
+    from validation.verify import catalogue  # the solvers load only when checks run
+
     chosen = catalogue.select(catalogue.all_checks(results), level, only)
     if not chosen:
         raise ValueError(f"--only = {','.join(args.only)!r} is not allowed: matches no check "
