@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-import argparse
 import csv
+import json
 import math
 import subprocess
 import sys
@@ -71,13 +71,15 @@ def test_simulator_loads_the_example_table_and_matches_the_model_on_the_grid():
         math.degrees(model.evaluate((22.0, 7.0, 0.0)).alpha_rad), abs=2.0)
 
 
-def test_simulate_serves_the_example_table(tmp_path):
-    from hardware.cli_simulate import simulate_handler
+def test_simulate_serves_the_example_table(tmp_path, capsys):
+    from validation import cli
 
-    args = argparse.Namespace(port_file=str(tmp_path / "port.txt"), tcp=None, faults="",
-                              seed=0, rate_hz=200, max_kpa=60.0, slew_kpa_per_s=100.0,
-                              response_table=str(EXAMPLE_TABLE), duration_s=0.2)
-    summary = simulate_handler(args)
+    code = cli.run(["rig", "simulate", "--port-file", str(tmp_path / "port.txt"),
+                    "--response-table", str(EXAMPLE_TABLE), "--rate-hz", "200",
+                    "--duration-s", "0.2", "--json"])
+    summary = json.loads(capsys.readouterr().out)
+    # 200 Hz for 0.2 s is 40 samples; a loaded machine may drop some, never most
+    assert code == 0
     assert summary["response"] == str(EXAMPLE_TABLE) and summary["frames_sent"] >= 20
 
 
