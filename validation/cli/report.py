@@ -32,7 +32,8 @@ def _handle(args: argparse.Namespace) -> dict:
     from validation.report import ReportOptions, build_report
 
     opts = ReportOptions(out_dir=out, rig_db=rig_db, runs=tuple(args.run or ()),
-                         quick=args.quick, argv=tuple(sys.argv[2:]) if len(sys.argv) > 2
+                         quick=args.quick, solve_3d=args.solve_3d,
+                         argv=tuple(sys.argv[2:]) if len(sys.argv) > 2
                          else ("--out", str(args.out)))
     with ProgressRenderer(enabled=not args.no_progress) as progress:
         result = build_report(opts, progress)
@@ -73,5 +74,8 @@ def register(top: argparse._SubParsersAction, common: argparse.ArgumentParser) -
     p.add_argument("--quick", action="store_true",
                    help="solve only the axisymmetric FAE; robot FEA from the cache or the "
                         "model (stated in the page)")
+    p.add_argument("--solve-3d", action="store_true",
+                   help="also solve the 3D cases (fae_3d, robot_*) without a cached result: "
+                        "hours and >12 GB on 2 cores today (docs/robot-fea.md)")
     p.add_argument("--no-progress", action="store_true", help="no progress on stderr")
     p.set_defaults(handler=_handle)

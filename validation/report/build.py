@@ -41,6 +41,9 @@ class ReportOptions:
     rig_db / runs: a run database to read (all runs, or these ids); None: simulate.
     quick: only the axisymmetric FAE is solved; robot results come from the cache or, where
         none exists, the model stands in (stated in the page).
+    solve_3d: also solve the 3D cases (``fae_3d``, ``robot_*``) that have no cached result.
+        Off by default: on 2 cores they exceed the report's time and memory budget
+        (docs/robot-fea.md); without it their cached results are used where they exist.
     fea, simulate_rig, renders: switch sources off (tests and previews).
     fea_results: results to use instead of running cases (tests), by case name.
     argv: the command line, for the page's "reproduce" section.
@@ -50,6 +53,7 @@ class ReportOptions:
     rig_db: Path | None = None
     runs: tuple[int, ...] = ()
     quick: bool = False
+    solve_3d: bool = False
     fea: bool = True
     simulate_rig: bool = True
     renders: bool = True
@@ -90,7 +94,7 @@ def gather_fea(opts: ReportOptions, progress: Progress) -> dict[str, fea_source.
             out[name] = fea_source.FeaResult(
                 name, "missing", f"validation/cases/{name}.toml is not shipped yet")
             continue
-        run = not opts.quick or name == "fae_axisym"
+        run = name == "fae_axisym" or (opts.solve_3d and not opts.quick)
 
         def case_progress(stage: str, done: float, total: float | None = None,
                           info: str = "", _name: str = name) -> None:
@@ -362,6 +366,11 @@ def build_report(opts: ReportOptions, progress: Progress | None = None) -> Repor
         mode_notes.append("--quick: only the axisymmetric FAE is solved; robot FEA results "
                           "come from the cache where one exists, else the model stands in "
                           "and the FEA curves are marked not available.")
+    elif not opts.solve_3d:
+        mode_notes.append("The 3D cases (fae_3d, robot_*) are not solved by default: on 2 "
+                          "cores they exceed the report's budget (docs/robot-fea.md). Their "
+                          "cached results are used where they exist; pass --solve-3d to run "
+                          "them.")
 
     rig_runs: list = []
     if opts.rig_db is not None:

@@ -239,7 +239,8 @@ def run_or_load(case: CaseInput, cache_dir: Path, progress: Callable | None = No
             base.reason = f"(cached) did not converge: {base.summary.get('message', '?')}"
         return base
     if not run:
-        base.status, base.reason = "skipped", "no cached result (--quick runs only fae_axisym)"
+        base.status, base.reason = "skipped", ("no cached result (only fae_axisym is solved "
+                                               "by default; --solve-3d runs the 3D cases)")
         return base
     if folder.exists():
         shutil.rmtree(folder)  # an unfinished earlier run
