@@ -18,7 +18,6 @@ Run: ``python -m validation.studies.coil_embedded [--size-mm 1.0] [--json]``.
 from __future__ import annotations
 
 import argparse
-import itertools
 import json
 import math
 import tempfile
@@ -44,43 +43,17 @@ DET_F_RANGE = (0.01, 100.0)
 
 
 def embedded_axisym_model(fae: FAEParameters):
-    """The FAU/FAE (r, z) profile without wire holes, with a 0-dimensional physical group
-    ``coil`` (one point per wire section centre); call inside a gmsh session."""
+    """The FAU/FAE (r, z) profile without wire holes (``geometry.mesh``'s silicone-only
+    model), plus a 0-dimensional physical group ``coil``: one point per wire section centre.
+    Call inside a gmsh session."""
     import gmsh
 
+    built = gmesh.build_axisymmetric_model(fae, coil=False)
     geo = gmsh.model.geo
-    fau, n = fae.fau, fae.layers
-    segs = profile.stack_segments(fau, n)
-    poly = profile.silicone_outline(fau, n)
-    key = {tuple(np.round(p, 9)): geo.addPoint(float(p[0]), float(p[1]), 0.0) for p in poly}
-    curves: dict[str, list[int]] = {}
-    loop: list[int] = []
-    for s in segs:
-        pts = [key[tuple(np.round(p, 9))] for p in s.points]
-        for a, b in itertools.pairwise(pts):
-            line = geo.addLine(a, b)
-            loop.append(line)
-            curves.setdefault(s.name, []).append(line)
-    silicone = geo.addPlaneSurface([geo.addCurveLoop(loop)])
-    centres = [geo.addPoint(float(r), float(z), 0.0) for r, z in profile.coil_sections(fau, n)]
+    centres = [geo.addPoint(float(r), float(z), 0.0)
+               for r, z in profile.coil_sections(fae.fau, fae.layers)]
     geo.synchronize()
-    built = solids.BuiltModel(kind="fau_axisym_embedded")
-    built.volumes = {"silicone": [silicone]}
-    built.surfaces = {k: v for k, v in sorted(curves.items()) if k != "outer"}
-    gmsh.model.addPhysicalGroup(2, [silicone], name="silicone")
-    for name, tags in built.surfaces.items():
-        gmsh.model.addPhysicalGroup(1, tags, name=name)
     gmsh.model.addPhysicalGroup(0, centres, name="coil")
-    R = fau.outer_radius_mm
-    for k in range(1, n + 1):
-        zb = (k - 1) * fau.height_mm
-        tp, he, h = fau.plate_thickness_mm, fau.expansion_zone_height_mm, fau.height_mm
-        for z0, z1 in ((zb + tp, zb + tp + he), (zb + h - tp - he, zb + h - tp)):
-            built.fold_zones.append((R - fau.fold_depth_mm - 2 * fau.fold_wall_width_mm, 0.0,
-                                     z0, R + 0.5, 0.0, z1))
-    built.wire_diameter_mm = fau.wire_diameter_mm
-    built.thin_wall_mm = fau.expansion_wall_thickness_mm
-    built.z_top_mm = fae.height_mm
     return built
 
 
