@@ -84,24 +84,15 @@ class RigidBodySpec(_Strict):
             raise _fail("give exactly one of boundary and boundaries")
         return v
 
-    @field_validator("rotation")
+    @field_validator("rotation", "pose")
     @classmethod
-    def _rotation_for_mode(cls, v: RotationTable | None, info: ValidationInfo):
-        mode = info.data.get("mode")
-        if mode == "rotation" and v is None:
-            raise _fail("required for mode = 'rotation'")
-        if mode is not None and mode != "rotation" and v is not None:
-            raise _fail(f"only for mode = 'rotation' (mode = {mode!r}; a pose uses pose)")
-        return v
-
-    @field_validator("pose")
-    @classmethod
-    def _pose_for_mode(cls, v: PoseTable | None, info: ValidationInfo):
-        mode = info.data.get("mode")
-        if mode == "pose" and v is None:
-            raise _fail("required for mode = 'pose'")
-        if mode is not None and mode != "pose" and v is not None:
-            raise _fail(f"only for mode = 'pose' (mode = {mode!r})")
+    def _table_for_mode(cls, v: RotationTable | PoseTable | None, info: ValidationInfo):
+        key, mode = info.field_name, info.data.get("mode")
+        if mode == key and v is None:
+            raise _fail(f"required for mode = {key!r}")
+        if mode is not None and mode != key and v is not None:
+            hint = "; a pose uses pose" if key == "rotation" else ""
+            raise _fail(f"only for mode = {key!r} (mode = {mode!r}{hint})")
         return v
 
     @field_validator("force_n", "moment_nmm")
