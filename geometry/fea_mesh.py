@@ -47,7 +47,7 @@ from geometry import coil_path, membrane, mesh, profile, solids
 from geometry.parameters import FAEParameters, RobotGeometryParameters
 
 #: Bumped when the mesh a given input produces changes (part of the input hash).
-FORMAT_VERSION = 3
+FORMAT_VERSION = 4
 KINDS = ("fau", "fae", "robot")
 ANALYSES = ("3d", "axisymmetric")
 #: Global element size (mm) of the shipped FEA meshes.
@@ -434,16 +434,22 @@ def _mismatched_faces(volumes: list[int]) -> set[int]:
 
 
 def _face_point(face: int) -> tuple[np.ndarray, float]:
-    """A point on a meshed face and the tolerance to test it with (mm): an interior mesh
-    node (on the CAD surface), else a triangle centroid (off it by the chordal error)."""
+    """A point on a meshed face's CAD surface and the tolerance to test it with (mm).
+
+    Mesh nodes are not always on the surface: straight-sided midside nodes and triangle
+    centroids are off a curved face by the chordal error (0.2 mm across a 19 degree rib sector
+    of the bellows, which once made outer faces pass for cavity walls), so the point is a
+    node or centroid projected onto the face's surface."""
     import gmsh
 
     tags, coords, _ = gmsh.model.mesh.getNodes(2, face, includeBoundary=False)
     if len(tags):
-        return np.asarray(coords[:3], dtype=float), 1e-4
-    _, _, nodes = gmsh.model.mesh.getElements(2, face)
-    corner = [gmsh.model.mesh.getNode(int(n))[0] for n in nodes[0][:3]]
-    return np.mean(corner, axis=0), 0.1
+        near = np.asarray(coords[:3], dtype=float)
+    else:
+        _, _, nodes = gmsh.model.mesh.getElements(2, face)
+        near = np.mean([gmsh.model.mesh.getNode(int(n))[0] for n in nodes[0][:3]], axis=0)
+    point, _ = gmsh.model.getClosestPoint(2, face, list(near))
+    return np.asarray(point[:3], dtype=float), 1e-3
 
 
 def _on_polyline(rz: np.ndarray, poly: np.ndarray, tol: float) -> bool:

@@ -8,6 +8,7 @@
     config = "geometry.toml"   # optional geometry TOML, relative to the case file
     size_mm = 3.0              # optional global element size (mm)
     thin_elements = 2          # optional elements through the fold membranes
+    ring_size_mm = 4.0         # optional 3D membrane element length around the axis (mm)
     coil_segments_per_turn = 36
     [part.fau]                 # optional: FAU parameters over the config (or the defaults)
     fold_depth_mm = 1.2
@@ -51,6 +52,9 @@ class PartSpec(BaseModel):
         fea_mesh.DEFAULT_SIZE_MM
     )
     thin_elements: Annotated[int, Field(ge=1, le=6, strict=True)] = 2
+    #: 3D membranes' element length around the FAE axis at the outer radius (mm); None:
+    #: ``geometry.fea_mesh.RING_FACTOR * size_mm``.
+    ring_size_mm: Annotated[float | None, Field(ge=0.1, le=20.0, allow_inf_nan=False)] = None
     coil_segments_per_turn: Annotated[int, Field(ge=8, le=720, strict=True)] = 36
     #: Geometry tables merged key by key over the ``config`` TOML's (or the defaults), so a
     #: study can vary ``part.fau.fold_depth_mm``; validated by ``geometry.parameters``.
@@ -138,6 +142,7 @@ def resolve_part(
     params = part_parameters(spec, base)
     digest = fea_mesh.input_hash(spec.kind, spec.analysis, params, size_mm=spec.size_mm,
                                  thin_elements=spec.thin_elements,
+                                 ring_size_mm=spec.ring_size_mm,
                                  segments_per_turn=spec.coil_segments_per_turn)
     cache = Path(cache_dir) if cache_dir is not None else default_cache_dir()
     files.output_dir("cache directory", cache)
@@ -149,8 +154,8 @@ def resolve_part(
         tmp = cache / f".{msh.stem}.{os.getpid()}.msh"
         report = fea_mesh.build_fea_mesh(
             spec.kind, spec.analysis, params, tmp, size_mm=spec.size_mm,
-            thin_elements=spec.thin_elements, segments_per_turn=spec.coil_segments_per_turn,
-            progress=progress,
+            thin_elements=spec.thin_elements, ring_size_mm=spec.ring_size_mm,
+            segments_per_turn=spec.coil_segments_per_turn, progress=progress,
         )
         data = json.loads(Path(report.sidecar).read_text(encoding="utf-8"))
         data["mesh_file"] = msh.name

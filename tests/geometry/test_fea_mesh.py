@@ -297,3 +297,15 @@ def test_fae_3d_channel_walls_belong_to_the_cavity_they_feed(tmp_path):
         assert r == pytest.approx(fae.channel_diameter_mm / 2, abs=1e-6)
     low = m.points[np.unique(_cells(m, "cavity_L1", "triangle6")[:, :3])]
     assert low[:, 2].max() <= h - fae.fau.plate_thickness_mm + 1e-9
+    for j in (1, 2, 3):
+        tri = _cells(m, f"cavity_L{j}", "triangle6")[:, :3]
+        # a closed wall but for its inlet on the base: an edge used by one facet only lies on
+        # z = 0 (an outer facet taken for a cavity wall leaves a rim elsewhere; the pressure
+        # load is then wrong and its stiffness unsymmetric)
+        edges = np.sort(np.concatenate([tri[:, [0, 1]], tri[:, [1, 2]], tri[:, [0, 2]]]), axis=1)
+        unique, count = np.unique(edges, axis=0, return_counts=True)
+        rim = m.points[np.unique(unique[count == 1])]
+        assert len(rim) > 0 and np.abs(rim[:, 2]).max() < 1e-9, f"cavity_L{j}"
+        # the cavity is inside the bellows' valleys (r < 14.06 mm), its channel bores too
+        r = np.hypot(*m.points[np.unique(tri)][:, :2].T)
+        assert r.max() < fae.fau.outer_radius_mm - fae.fau.fold_depth_mm, f"cavity_L{j}"
