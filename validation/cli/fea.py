@@ -57,6 +57,14 @@ def _run(args: argparse.Namespace) -> dict:
 
 
 def _bench(args: argparse.Namespace) -> dict:
+    if args.cases is not None:
+        from validation import case_benchmark
+
+        names = args.cases or list(case_benchmark.BUDGETS)
+        with ProgressRenderer(enabled=not args.no_progress) as progress:
+            result = case_benchmark.run_cases(names, args.out, progress)
+        result["table"] = case_benchmark.format_table(result)
+        return result
     from fea.benchmark import run_benchmark
     from validation.fea_run import case_region
 
@@ -97,6 +105,13 @@ def register(group: argparse._SubParsersAction, common: argparse.ArgumentParser)
         ),
     )
     b.add_argument("--quick", action="store_true", help="small sizes (a smoke run, ~1 min)")
+    b.add_argument(
+        "--cases", nargs="*", metavar="NAME", default=None,
+        help="instead: run shipped cases of validation/cases (default fae_axisym fae_3d "
+             "robot_one_group), each in a child process: DOFs, iterations, s/iteration, "
+             "linear-solve share, peak memory (GB), against issue 10's budgets")
+    b.add_argument("--out", metavar="DIR", default="bench-cases",
+                   help="with --cases: folder for the cases' results (default bench-cases)")
     b.add_argument("--no-progress", action="store_true", help="no progress on stderr")
     b.set_defaults(handler=_bench)
 
