@@ -134,6 +134,14 @@ def test_cylinder_check_fails_when_the_reference_is_off_by_one_percent():
     assert bad.value > 10 * good.value
 
 
+def test_capped_tube_check_fails_when_the_cap_load_is_off_by_five_percent():
+    # a free cap loaded 5 % above p pi a^2 stretches the tube past Rivlin's lambda_z
+    good = run_check(fea_closed_forms.capped_tube_check())
+    bad = run_check(fea_closed_forms.capped_tube_check(cap_load_scale=1.05))
+    assert good.passed and bad.status == "failed"
+    assert bad.value > 10 * good.value
+
+
 def test_every_quick_check_name_unique_and_levels_select():
     checks = catalogue.all_checks()
     quick, full = select(checks, "quick"), select(checks, "full")

@@ -164,6 +164,65 @@ def _inflate(region: Region, supports: list[Fixed], pressure_mpa: float, steps: 
     )
 
 
+@dataclass(frozen=True)
+class CappedTube:
+    """A closed-end tube with a free rigid cap loaded by the closed form's p pi a^2."""
+
+    axial_stretch_fe: float
+    axial_stretch_exact: float
+    inner_stretch_fe: float
+    inner_stretch_exact: float
+    cap_residual_force_n: float
+    cap_force_n: float
+    converged: bool
+    message: str
+
+
+@cache
+def capped_tube(pressure_mpa: float = 0.01, nr: int = 6, nz: int = 2,
+                cap_load_scale: float = 1.0) -> CappedTube:
+    """Axisymmetric thick tube INNER_MM..OUTER_MM, L = 10 mm, on a roller at z = 0, its end
+    tied to a free, radially sliding rigid cap carrying Rivlin's end load p pi a^2
+    (``fea.closed_form_tube``); the FE stretches against Rivlin's closed-end solution (the
+    inner one from the cavity volume, a = sqrt(V / (pi lambda_z L))). ``cap_load_scale``
+    scales the cap load (1 except in tests of the check)."""
+    import skfem
+
+    from fea.closed_form import YeohCoefficients
+    from fea.closed_form_tube import closed_tube
+    from fea.pressure import enclosed_volume
+    from fea.rigid_body import RigidBody
+
+    length = 10.0
+    lin = skfem.MeshTri.init_tensor(np.linspace(INNER_MM, OUTER_MM, nr + 1),
+                                    np.linspace(0.0, length, nz + 1))
+    mesh = skfem.MeshTri2.from_mesh(lin)
+    tags = {
+        "inner": _tag_by_vertices(mesh, lambda x: np.abs(x[0] - INNER_MM) < 1e-9),
+        "bottom": _tag_by_vertices(mesh, lambda x: np.abs(x[1]) < 1e-9),
+        "top": _tag_by_vertices(mesh, lambda x: np.abs(x[1] - length) < 1e-9),
+    }
+    region = Region(mesh, tags, {}, "axisymmetric")
+    ref = closed_tube(pressure_mpa, YeohCoefficients(C10, C20, 0.0), INNER_MM, OUTER_MM)
+    cap = RigidBody("cap", ("top",), (0.0, length, 0.0), "free",
+                    force_n=(0.0, cap_load_scale * ref.axial_force_n, 0.0), sliding=True)
+    problem = Problem(region, {"*": yeoh()}, [Fixed("bottom", (1,))],
+                      [Pressure("inner", pressure_mpa)], rigid_bodies=[cap])
+    sol = solve(problem, Job(steps=4))
+    nan = float("nan")
+    if not sol.steps:
+        return CappedTube(nan, ref.axial_stretch, nan, ref.inner_stretch, nan,
+                          ref.axial_force_n, False, sol.message)
+    last = sol.steps[-1]
+    state = last.extra["rigid_bodies"]["cap"]
+    lam_z = 1.0 + state.translation_mm[1] / length
+    volume = enclosed_volume(region, "inner", last.u, sol.basis_u)
+    return CappedTube(lam_z, ref.axial_stretch,
+                      math.sqrt(volume / (math.pi * lam_z * length)) / INNER_MM,
+                      ref.inner_stretch, float(state.force_n[1]), ref.axial_force_n,
+                      sol.converged, sol.message)
+
+
 @cache
 def cylinder_inflation(size_mm: float, pressure_mpa: float, steps: int = 4,
                        layout: str = "mapped") -> Inflation:

@@ -172,6 +172,29 @@ def homogeneous_pressure_check(mode: str = "uniaxial") -> Check:
                  "2 W1 (l_free^2 - I1/3)", "closed form", 1e-6, measure)
 
 
+def capped_tube_check(tolerance: float = 2e-3, cap_load_scale: float = 1.0) -> Check:
+    """Closed-end tube with a free rigid cap against Rivlin's closed-end solution."""
+    def measure() -> Measurement:
+        run = fa.capped_tube(cap_load_scale=cap_load_scale)
+        if not run.converged:
+            raise RuntimeError(f"the FE solve failed: {run.message}")
+        axial = abs(run.axial_stretch_fe - run.axial_stretch_exact) / (
+            run.axial_stretch_exact - 1.0)
+        inner = abs(run.inner_stretch_fe - run.inner_stretch_exact) / (
+            run.inner_stretch_exact - 1.0)
+        return Measurement(max(axial, inner), f"p = 10 kPa, lambda_z = {run.axial_stretch_fe:.5g}",
+                           {"axial_stretch_fe": run.axial_stretch_fe,
+                            "axial_stretch_rivlin": run.axial_stretch_exact,
+                            "inner_stretch_fe": run.inner_stretch_fe,
+                            "inner_stretch_rivlin": run.inner_stretch_exact,
+                            "cap_residual_force_n": run.cap_residual_force_n,
+                            "cap_load_n": run.cap_force_n})
+    return Check("fea.tube.axisymmetric.rigid_cap",
+                 "closed-end thick tube (A = 5, B = 10, L = 10 mm) with a free rigid cap under "
+                 "10 kPa and the cap load p pi a^2: axial and inner stretch relative to "
+                 "lambda - 1 (Rivlin's closed-end solution)", "closed form", tolerance, measure)
+
+
 def felupe_check(tolerance: float = 1e-4, level: str = "full") -> Check:
     """pasoro and FElupe (an independent FE code, quad9 u/p/J) on the same quarter ring."""
     def measure() -> Measurement:
@@ -207,5 +230,6 @@ def checks() -> list[Check]:
         convergence_order_check((1.4, 1.0, 0.7), level="full", suffix="_fine"),
         *(homogeneous_check(m) for m in MODE_PATHS),
         homogeneous_pressure_check("uniaxial"),
+        capped_tube_check(),
         felupe_check(),
     ]
