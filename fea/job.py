@@ -28,6 +28,10 @@ class Job:
     output_dir: folder for per-step VTU files and the PVD series (None: nothing written).
     vtu: write VTU files (with ``output_dir``).
     every_step: a VTU per converged step (else only the last one is kept).
+    reuse_factorization: ``"auto"`` (from ``fea.linear_solver.REUSE_MIN_UNKNOWNS`` unknowns
+        in PARDISO's symmetric mode), ``"always"`` (any symmetric system) or ``"never"``: a
+        Newton iteration first solves its tangent by GMRES preconditioned with the last
+        factorization, and refactors only when that does not converge (docs/fea.md).
     """
 
     steps: int = 10
@@ -38,6 +42,7 @@ class Job:
     output_dir: Path | None = None
     vtu: bool = True
     every_step: bool = True
+    reuse_factorization: Literal["auto", "always", "never"] = "auto"
 
     def __post_init__(self) -> None:
         if not isinstance(self.steps, int) or isinstance(self.steps, bool) or self.steps < 1:
@@ -54,6 +59,10 @@ class Job:
                 f"linear_solver = {self.linear_solver!r} is not allowed: 'auto', 'pardiso' or "
                 "'superlu'"
             )
+        if self.reuse_factorization not in ("auto", "always", "never"):
+            raise ValueError(
+                f"reuse_factorization = {self.reuse_factorization!r} is not allowed: 'auto', "
+                "'always' or 'never'")
         lo, hi = self.det_f_range
         if not (0.0 < lo < 1.0 < hi and math.isfinite(hi)):
             raise ValueError(

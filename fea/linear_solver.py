@@ -193,6 +193,43 @@ def pardiso_available() -> bool:
 SINGLE_THREAD_BELOW = 20000
 
 
+#: Reused factorization (``Job.reuse_factorization = "auto"``): from this many unknowns, and
+#: only in PARDISO's symmetric mode, a Newton iteration first tries GMRES on its new tangent
+#: preconditioned by the last factorization; it refactors when GMRES does not reach
+#: ``REUSE_RTOL`` in ``REUSE_MAX_ITERATIONS`` (one unrestarted cycle).
+REUSE_MIN_UNKNOWNS = 50_000
+REUSE_RTOL = 1e-8
+REUSE_MAX_ITERATIONS = 12
+
+
+def reused_factor_solve(upper: sp.csr_matrix, b: np.ndarray, factor_solve,
+                        rtol: float = REUSE_RTOL, max_iterations: int = REUSE_MAX_ITERATIONS
+                        ) -> tuple[np.ndarray | None, int]:
+    """Solve A x = b, A symmetric given by its upper triangle, by GMRES preconditioned with
+    an earlier factorization's ``factor_solve``; ``(x, iterations)``, x None when the true
+    relative residual ||b - A x|| / ||b|| is still above ``rtol``."""
+    diag = upper.diagonal()
+    lower = upper.T.tocsr()
+
+    def matvec(x: np.ndarray) -> np.ndarray:
+        return upper @ x + lower @ x - diag * x
+
+    n = b.size
+    A = spla.LinearOperator((n, n), matvec=matvec, dtype=float)
+    M = spla.LinearOperator((n, n), matvec=factor_solve, dtype=float)
+    count = [0]
+
+    def tick(_: float) -> None:
+        count[0] += 1
+
+    x, _ = spla.gmres(A, b, M=M, rtol=rtol, atol=0.0, restart=max_iterations, maxiter=1,
+                      callback=tick, callback_type="pr_norm")
+    norm_b = np.linalg.norm(b)
+    if not np.all(np.isfinite(x)) or np.linalg.norm(b - matvec(x)) > rtol * max(norm_b, 1e-300):
+        return None, count[0]
+    return x, count[0]
+
+
 class LinearSolverError(RuntimeError):
     """The factorization or the solve failed (singular matrix, solver error)."""
 
@@ -206,6 +243,8 @@ class DirectSolver:
         self._analysed = False
         self._lu = None
         self._A = None
+        self._indptr = None
+        self.factorized = False  # a numerical factorization is held (for reuse)
         self.analysis_s = 0.0  # time of the one-off symbolic analysis (pardiso phase 11)
         if kind == "pardiso":
             from pypardiso import PyPardisoSolver
@@ -237,24 +276,31 @@ class DirectSolver:
                 self._lu = spla.splu(A.tocsc())
             except RuntimeError as err:  # "Factor is exactly singular"
                 raise LinearSolverError(f"superlu: {err}") from err
+            self.factorized = True
             return
-        if self._A is None or A.indptr is not self._A.indptr:
+        if self._A is None or A.indptr is not self._indptr:
             # pardiso takes 1-based int32 structure: convert once per pattern, not per call
             self._ia = (A.indptr + 1).astype(np.int32)
             self._ja = (A.indices + 1).astype(np.int32)
-        self._A = A
+            self._indptr = A.indptr
+        # own copy of the values: the assembly may reuse its buffer, and a reused
+        # factorization's solves (phase 33, its refinement steps) need the factorized matrix
+        self._A = sp.csr_matrix((A.data.copy(), A.indices, A.indptr), shape=A.shape)
         if not self._analysed:
             t0 = time.perf_counter()
             self._call(11, np.zeros(A.shape[0]))
             self.analysis_s += time.perf_counter() - t0
             self._analysed = True
+        self.factorized = False
         self._call(22, np.zeros(A.shape[0]))
+        self.factorized = True
 
     def solve(self, b: np.ndarray) -> np.ndarray:
+        """Solve with the factorization held (the matrix last factorized)."""
         if self.kind == "superlu":
             x = self._lu.solve(b)
         else:
-            x = self._call(33, np.asarray(b, dtype=float))
+            x = self._call(33, np.asarray(b, dtype=float))  # self._A: the factorized matrix
         if not np.all(np.isfinite(x)):
             raise LinearSolverError(f"{self.description}: the solution contains NaN/inf")
         return x

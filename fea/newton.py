@@ -18,7 +18,14 @@ import numpy as np
 
 from fea.constraints import reactions
 from fea.job import Job
-from fea.linear_solver import DirectSolver, LinearSolverError, choose_solver, is_symmetric
+from fea.linear_solver import (
+    REUSE_MIN_UNKNOWNS,
+    DirectSolver,
+    LinearSolverError,
+    choose_solver,
+    is_symmetric,
+    reused_factor_solve,
+)
 from fea.problem import Problem, Rotation, Solution, StepResult
 from fea.rigid import make_system
 from fea.system import Evaluation
@@ -42,12 +49,16 @@ class Timings:
     setup_s: float = 0.0
     linear_analysis_s: float = 0.0
     factorizations: int = 0
+    reused_factorizations: int = 0  # Newton iterations solved by GMRES on an old factor
+    krylov_iterations: int = 0
 
     def as_dict(self) -> dict[str, float]:
-        """Wall times of the whole solve (s). assembly_s: residual + tangent evaluations;
-        residual_s: residual-only evaluations (line search); linear_solve_s: numerical
-        factorizations and solves; linear_analysis_s: the one-off symbolic analysis (not in
-        linear_solve_s); setup_s: bases, pattern, constraints."""
+        """Wall times of the whole solve (s) and counts. assembly_s: residual + tangent
+        evaluations; residual_s: residual-only evaluations (line search); linear_solve_s:
+        numerical factorizations and solves, and the GMRES solves on a reused factorization;
+        linear_analysis_s: the one-off symbolic analysis (not in linear_solve_s); setup_s:
+        bases, pattern, constraints; reused_factorizations: Newton iterations solved without
+        a new factorization; krylov_iterations: their GMRES iterations (also failed tries)."""
         return {
             "setup_s": self.setup_s,
             "assembly_s": self.assembly_s,
@@ -55,6 +66,8 @@ class Timings:
             "linear_solve_s": self.linear_solve_s,
             "linear_analysis_s": self.linear_analysis_s,
             "factorizations": float(self.factorizations),
+            "reused_factorizations": float(self.reused_factorizations),
+            "krylov_iterations": float(self.krylov_iterations),
         }
 
 
@@ -131,11 +144,25 @@ class NewtonSolver:
         return any(isinstance(c, Rotation) for c in self.problem.constraints) or bool(
             np.any(d.values(1.0)))
 
+    def _reuse(self, solver: DirectSolver, n: int) -> bool:
+        mode = self.job.reuse_factorization
+        upper = solver.symmetric and solver.kind == "pardiso"
+        return upper and solver.factorized and (
+            mode == "always" or (mode == "auto" and n >= REUSE_MIN_UNKNOWNS))
+
     def _linear_solve(self, ev: Evaluation, rhs: np.ndarray) -> np.ndarray:
         t0 = time.perf_counter()
         solver = self._solver_for(ev)
+        A = self.ff.matrix(ev.data)
+        if self._reuse(solver, rhs.size):
+            dx, iterations = reused_factor_solve(A, rhs, solver.solve)
+            self.timings.krylov_iterations += iterations
+            if dx is not None:
+                self.timings.reused_factorizations += 1
+                self.timings.linear_solve_s += time.perf_counter() - t0
+                return dx
         before = solver.analysis_s
-        solver.factorize(self.ff.matrix(ev.data))
+        solver.factorize(A)
         dx = solver.solve(rhs)
         analysis = solver.analysis_s - before
         self.timings.linear_analysis_s += analysis

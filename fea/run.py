@@ -132,6 +132,7 @@ def build_job(case: Case, out_dir: str | Path | None) -> Job:
         max_newton_iterations=case.solver.max_newton_iterations,
         tolerance=case.solver.tolerance,
         linear_solver=case.solver.linear_solver,
+        reuse_factorization=case.solver.reuse_factorization,
         output_dir=None if out_dir is None else Path(out_dir),
         vtu=case.output.vtu,
         every_step=case.output.every_step,

@@ -1,11 +1,12 @@
 """Mesh convergence of the FEA meshes (issue 10 item 3): the shipped mesh against one refinement.
 
-For the FAE in 3D (all cavities 0 -> 45 kPa, rigid top, embedded steel coil) the study
-compares the last step's elongation; for the robot (group 1 at 0 -> 40 kPa, moving platform
-free) the platform's bending angle alpha. The criterion is a change below 2 % from the
-shipped mesh to the refined one. Runs through the public API only: ``validation.parts``
-meshes the ``[part]``, ``validation.cli.fea.case_from_dict`` validates the case and
-``validation.fea_run.run_case`` solves it.
+The shipped cases themselves are solved, on their own ``[part]`` mesh and on one refinement
+(``REFINE``): ``fae_3d`` (all cavities 0 -> 45 kPa, rigid top, embedded steel coil; the last
+step's elongation) and ``robot_one_group`` (group 1 at 0 -> 40 kPa, moving platform free;
+its bending angle alpha). The criterion is a change below 2 % from the shipped mesh to the
+refined one. Runs through the public API only: ``validation.parts`` meshes the ``[part]``,
+``validation.cli.fea.case_from_dict`` validates the case and ``validation.fea_run.run_case``
+solves it.
 
     python -m validation.mesh_convergence [--part fae|robot|both] [--out DIR]
 
@@ -23,51 +24,34 @@ import time
 from pathlib import Path
 from typing import Any
 
-#: (label, [part] settings): the shipped mesh and one refinement (sizes / 1.5, 3 elements
-#: through the membranes).
-MESHES = (
-    ("shipped", {"size_mm": 3.0, "thin_elements": 2}),
-    ("refined", {"size_mm": 2.0, "thin_elements": 3}),
-)
+#: The shipped cases studied and the quantity compared.
+CASES = {"fae": ("fae_3d", "elongation_mm"), "robot": ("robot_one_group", "alpha_deg")}
+#: One refinement of the shipped ``[part]``: the element size / 1.5 and the membranes' ring
+#: size / 2 (the hoop direction, where the straight-sided elements' polygon error is; the
+#: membranes keep their two elements through the thickness).
+REFINE = {"size_mm": 1 / 1.5, "ring_size_mm": 1 / 2}
 TOLERANCE = 0.02
 
 
-def fae_case(mesh: dict[str, Any], pressure_kpa: float = 45.0) -> dict[str, Any]:
-    """The FAE at ``pressure_kpa`` in every cavity, base fixed, top a free rigid body."""
-    from geometry.parameters import DEFAULT_GEOMETRY
+def meshes(case: dict[str, Any]) -> list[tuple[str, dict[str, Any]]]:
+    """(label, [part] table) of the shipped mesh and its refinement."""
+    from geometry.fea_mesh import DEFAULT_SIZE_MM, RING_FACTOR
 
-    H = DEFAULT_GEOMETRY.fae.height_mm
-    return {
-        "part": {"kind": "fae", "analysis": "3d", **mesh},
-        "material": {"name": "dragon-skin-10-medium"},
-        "load": {"steps": 10, "cavity": [
-            {"boundary": f"cavity_L{j}", "pressure_kpa": pressure_kpa} for j in (1, 2, 3)]},
-        "constraint": [{"kind": "fixed", "boundary": "base"}],
-        "rigid_body": [{"name": "top", "boundary": "top",
-                        "reference_point_mm": [0.0, 0.0, H], "mode": "free"}],
-        "reinforcement": [{"group": "coil", "diameter_mm": 1.0, "material": "steel"}],
-        "output": {"vtu": False},
-    }
+    part = dict(case["part"])
+    size = float(part.get("size_mm", DEFAULT_SIZE_MM))
+    ring = float(part.get("ring_size_mm") or RING_FACTOR * size)
+    refined = {**part, "size_mm": size * REFINE["size_mm"],
+               "ring_size_mm": ring * REFINE["ring_size_mm"]}
+    return [("shipped", {**part, "size_mm": size, "ring_size_mm": ring}), ("refined", refined)]
 
 
-def robot_case(mesh: dict[str, Any], pressure_kpa: float = 40.0) -> dict[str, Any]:
-    """The robot with FAE 1's three cavities at ``pressure_kpa`` (the one-group case of
-    ``validation/cases/robot_one_group.toml`` when it lands); base fixed; the moving platform
-    a free rigid body on the three FAEs' top faces."""
-    from geometry.parameters import DEFAULT_GEOMETRY
+def shipped_case(name: str) -> dict[str, Any]:
+    """The shipped case file ``validation/cases/NAME.toml`` as a dict (no VTU output)."""
+    from validation.edge import files
 
-    H = DEFAULT_GEOMETRY.fae.height_mm
-    return {
-        "part": {"kind": "robot", "analysis": "3d", **mesh},
-        "material": {"name": "dragon-skin-10-medium"},
-        "load": {"steps": 10, "cavity": [
-            {"boundary": f"cavity_E1_L{j}", "pressure_kpa": pressure_kpa} for j in (1, 2, 3)]},
-        "constraint": [{"kind": "fixed", "boundary": "base"}],
-        "rigid_body": [{"name": "platform_moving", "boundaries": ["top_E1", "top_E2", "top_E3"],
-                        "reference_point_mm": [0.0, 0.0, H], "mode": "free"}],
-        "reinforcement": [{"group": "coil", "diameter_mm": 1.0, "material": "steel"}],
-        "output": {"vtu": False},
-    }
+    case = files.read_toml("case", Path(__file__).resolve().parent / "cases" / f"{name}.toml")
+    case["output"] = {**case.get("output", {}), "vtu": False}
+    return case
 
 
 def _last(result: dict[str, Any], key: str) -> float:
@@ -84,25 +68,32 @@ def _last(result: dict[str, Any], key: str) -> float:
 
 
 def run(part: str, out: Path, cache: Path, progress=None) -> dict[str, Any]:
-    """Solve ``part`` on both meshes; return the table rows and the relative change."""
+    """Solve ``part``'s shipped case on both meshes; the table rows and the relative change.
+    Each row is written to ``out/PART_rows.json`` as soon as its solve ends."""
     from validation.cli.fea import case_from_dict
     from validation.fea_run import run_case
     from validation.parts import resolve_part
 
-    build, key = (fae_case, "elongation_mm") if part == "fae" else (robot_case, "alpha_deg")
+    name, key = CASES[part]
+    base = shipped_case(name)
     rows = []
-    for label, mesh in MESHES:
-        case_dict, info = resolve_part(build(mesh), out, cache, progress)
+    for label, mesh in meshes(base):
+        case_dict, info = resolve_part({**base, "part": mesh}, out, cache, progress)
         case = case_from_dict(case_dict, out)
         t0 = time.perf_counter()
         result = run_case(case, out / f"{part}_{label}", progress, png=False)
-        rows.append({"mesh": label, **mesh, "elements": info["elements"],
-                     "nodes": info["nodes"], key: _last(result, key),
+        rows.append({"mesh": label, "size_mm": mesh["size_mm"],
+                     "ring_size_mm": mesh["ring_size_mm"], "elements": info["elements"],
+                     "nodes": info["nodes"], "dofs": result.get("dofs"),
+                     "status": result.get("status"), key: _last(result, key),
                      "solve_s": time.perf_counter() - t0})
+        (out / f"{part}_rows.json").write_text(json.dumps(rows, indent=2) + "\n")
     a, b = rows[0][key], rows[1][key]
     change = abs(b - a) / max(abs(b), 1e-12)
-    return {"part": part, "quantity": key, "rows": rows, "relative_change": change,
-            "passes": change < TOLERANCE and math.isfinite(change)}
+    return {"part": part, "case": name, "quantity": key, "rows": rows,
+            "relative_change": change,
+            "passes": change < TOLERANCE and math.isfinite(change)
+            and all(r["status"] == "converged" for r in rows)}
 
 
 def main(argv: list[str] | None = None) -> int:
