@@ -2,7 +2,8 @@
 
 ``RunDatabase`` owns the schema and run metadata; ``SampleWriter`` batches sample and event
 rows on a background thread and commits at least every ``commit_interval_s`` (default
-0.1 s, half the 200 ms the issue allows, so scheduling jitter stays inside the budget).
+0.05 s, a quarter of the 200 ms the issue allows, so scheduling delays on a loaded machine
+stay inside the budget).
 """
 
 from hardware.recorder.database import (

@@ -2,8 +2,9 @@
 
 The acquisition thread only appends to a queue (no I/O, no locks held for long); this thread
 owns its own SQLite connection and commits one transaction per interval. With the default
-0.1 s interval a ``kill -9`` loses at most ~0.1 s of rows plus one commit's duration, inside
-the issue's 200 ms budget even when the commit thread is scheduled late by tens of ms.
+0.05 s interval a ``kill -9`` loses at most ~0.05 s of rows plus one commit's duration and
+the commit thread's scheduling delay: inside the 200 ms budget at load average 5 on 2 cores
+(0.1 s lost 235 ms there once; docs/rig.md).
 """
 
 from __future__ import annotations
@@ -32,7 +33,7 @@ class SampleWriter:
         self,
         path: str | os.PathLike,
         run_id: int,
-        commit_interval_s: float = 0.1,
+        commit_interval_s: float = 0.05,
         synchronous: str = "FULL",
     ) -> None:
         if not 0.001 <= commit_interval_s <= 0.2:

@@ -448,13 +448,14 @@ class SimulatorServer:
         self._stop.set()
 
     def serve(self, duration_s: float | None = None) -> dict:
-        """Run until :meth:`stop`, KeyboardInterrupt or ``duration_s``; returns the summary."""
+        """Run until :meth:`stop`, KeyboardInterrupt or ``duration_s`` of serving (counted
+        from this call, not from start-up: on a loaded machine the set-up can take longer
+        than a short duration); returns the summary."""
         self.started.set()
+        end_s = None if duration_s is None else self._now_s() + duration_s
         try:
             while not self._stop.is_set():
                 t_s = self._now_s()
-                if duration_s is not None and t_s >= duration_s:
-                    break
                 self._fire_due(t_s)
                 stalled = self._stalled_until is not None
                 if not stalled:
@@ -465,6 +466,8 @@ class SimulatorServer:
                 if not stalled:
                     for endpoint in self.endpoints:
                         endpoint.flush()
+                if end_s is not None and t_s >= end_s:
+                    break  # after this step: a loop woken late has sent the slots it owed
                 self._wait(stalled)
         except KeyboardInterrupt:
             pass

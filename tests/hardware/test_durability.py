@@ -3,8 +3,9 @@
 The child produces samples at 1 kHz, hands each to the recorder and then prints its sequence
 number and host time. After the kill we know the last sample the child had produced. The
 database must pass ``PRAGMA integrity_check``, hold a contiguous prefix 0..S of the samples,
-and lose at most the samples of the last 200 ms. The writer commits every 0.1 s, so the 200 ms
-bound leaves 100 ms for the commit thread being scheduled late on a loaded 2-core CI box.
+and lose at most the samples of the last 200 ms. The writer commits every 0.05 s (its default),
+so the 200 ms bound leaves 150 ms for the commit thread being scheduled late on a loaded 2-core
+box (at load average 5.5, a 0.1 s interval once lost 235 ms).
 """
 
 from __future__ import annotations
@@ -24,7 +25,7 @@ from hardware.recorder import RunDatabase, SampleRow, SampleWriter
 path = sys.argv[1]
 db = RunDatabase(path)
 run = db.create_run("durability", {"rate_hz": 1000})
-writer = SampleWriter(path, run, commit_interval_s=0.1)
+writer = SampleWriter(path, run)  # the default commit interval
 print("run", run, flush=True)
 t0 = time.perf_counter()
 seq = 0

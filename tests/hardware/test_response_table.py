@@ -78,9 +78,11 @@ def test_simulate_serves_the_example_table(tmp_path, capsys):
                     "--response-table", str(EXAMPLE_TABLE), "--rate-hz", "200",
                     "--duration-s", "0.2", "--json"])
     summary = json.loads(capsys.readouterr().out)
-    # 200 Hz for 0.2 s is 40 samples; a loaded machine may drop some, never most
+    # 200 Hz for 0.2 s of serving is 40 sample slots: each is sent (late slots caught up to
+    # 250 ms) or counted as an overrun, however loaded the machine is
     assert code == 0
-    assert summary["response"] == str(EXAMPLE_TABLE) and summary["frames_sent"] >= 20
+    assert summary["response"] == str(EXAMPLE_TABLE) and summary["frames_sent"] >= 1
+    assert summary["frames_sent"] + summary["sample_overruns"] >= 39
 
 
 def test_bad_grid_and_rows_are_refused_with_the_parameter(tmp_path, capsys):
