@@ -233,7 +233,7 @@ class SolverSpec(_Strict):
     max_newton_iterations: Annotated[int, Field(ge=1, le=200)] = 25
     tolerance: Annotated[float, Field(gt=0, lt=1e-2)] = 1e-8
     linear_solver: Literal["auto", "pardiso", "superlu"] = "auto"
-    reuse_factorization: Literal["auto", "always", "never"] = "auto"
+    reuse_factorization: Literal["auto", "always", "never"] = "never"
 
 
 StrictBool = Annotated[bool, Field(strict=True)]

@@ -28,10 +28,12 @@ class Job:
     output_dir: folder for per-step VTU files and the PVD series (None: nothing written).
     vtu: write VTU files (with ``output_dir``).
     every_step: a VTU per converged step (else only the last one is kept).
-    reuse_factorization: ``"auto"`` (from ``fea.linear_solver.REUSE_MIN_UNKNOWNS`` unknowns
-        in PARDISO's symmetric mode), ``"always"`` (any symmetric system) or ``"never"``: a
-        Newton iteration first solves its tangent by GMRES preconditioned with the last
-        factorization, and refactors only when that does not converge (docs/fea.md).
+    reuse_factorization: ``"never"`` (default), ``"auto"`` (from
+        ``fea.linear_solver.REUSE_MIN_UNKNOWNS`` unknowns in PARDISO's symmetric mode) or
+        ``"always"`` (any symmetric system): a Newton iteration first solves its tangent by
+        GMRES preconditioned with the last factorization, and refactors only when that does
+        not converge. Off by default: on the 3D FAE it cost more GMRES work than it saved
+        in factorizations (docs/fea.md).
     """
 
     steps: int = 10
@@ -42,7 +44,7 @@ class Job:
     output_dir: Path | None = None
     vtu: bool = True
     every_step: bool = True
-    reuse_factorization: Literal["auto", "always", "never"] = "auto"
+    reuse_factorization: Literal["auto", "always", "never"] = "never"
 
     def __post_init__(self) -> None:
         if not isinstance(self.steps, int) or isinstance(self.steps, bool) or self.steps < 1:

@@ -193,7 +193,8 @@ def pardiso_available() -> bool:
 SINGLE_THREAD_BELOW = 20000
 
 
-#: Reused factorization (``Job.reuse_factorization = "auto"``): from this many unknowns, and
+#: Reused factorization (``Job.reuse_factorization = "auto"``, not the default): from this
+#: many unknowns, and
 #: only in PARDISO's symmetric mode, a Newton iteration first tries GMRES on its new tangent
 #: preconditioned by the last factorization; it refactors when GMRES does not reach
 #: ``REUSE_RTOL`` in ``REUSE_MAX_ITERATIONS`` (one unrestarted cycle).
