@@ -67,8 +67,10 @@ def test_reuse_gives_the_fresh_factorization_states_with_fewer_factorizations():
     assert reused["timings"]["reused_factorizations"] > 0
     assert reused["timings"]["factorizations"] < fresh["timings"]["factorizations"]
     assert len(reused["steps"]) == len(fresh["steps"])
+    # the same states to the Newton tolerance (1e-8 on the residual): the two runs may stop
+    # at different last iterates (up to 5e-8 apart in the radius was seen)
     for a, b in zip(fresh["steps"], reused["steps"], strict=True):
-        assert b["inner_radius_mm"] == pytest.approx(a["inner_radius_mm"], rel=1e-9)
+        assert b["inner_radius_mm"] == pytest.approx(a["inner_radius_mm"], rel=1e-6)
     # and both against the closed form, as the example's own test
     assert reused["error_vs_closed_form"]["rel_error_of_stretch_minus_1"] < 1e-2
 
