@@ -38,6 +38,9 @@ EASY_ITERATIONS = 4
 GROWTH = 1.5
 LINE_SEARCH_CUTS = 6
 DIVERGENCE = 1e10
+#: A Newton iteration tries a reused factorization (``Job.reuse_factorization``) only when
+#: the step's last residual fell below this fraction of the one before.
+REUSE_RATIO = 0.1
 FORCE_FLOOR = 1e-6
 
 
@@ -50,6 +53,7 @@ class Timings:
     linear_analysis_s: float = 0.0
     factorizations: int = 0
     reused_factorizations: int = 0  # Newton iterations solved by GMRES on an old factor
+    failed_reuses: int = 0  # tries that did not converge (then factorized)
     krylov_iterations: int = 0
 
     def as_dict(self) -> dict[str, float]:
@@ -67,6 +71,7 @@ class Timings:
             "linear_analysis_s": self.linear_analysis_s,
             "factorizations": float(self.factorizations),
             "reused_factorizations": float(self.reused_factorizations),
+            "failed_reuses": float(self.failed_reuses),
             "krylov_iterations": float(self.krylov_iterations),
         }
 
@@ -150,17 +155,20 @@ class NewtonSolver:
         return upper and solver.factorized and (
             mode == "always" or (mode == "auto" and n >= REUSE_MIN_UNKNOWNS))
 
-    def _linear_solve(self, ev: Evaluation, rhs: np.ndarray) -> np.ndarray:
+    def _linear_solve(self, ev: Evaluation, rhs: np.ndarray, try_reuse: bool = False
+                      ) -> tuple[np.ndarray, bool]:
+        """(dx, reused): ``try_reuse`` first tries the last factorization (``_reuse``)."""
         t0 = time.perf_counter()
         solver = self._solver_for(ev)
         A = self.ff.matrix(ev.data)
-        if self._reuse(solver, rhs.size):
+        if try_reuse and self._reuse(solver, rhs.size):
             dx, iterations = reused_factor_solve(A, rhs, solver.solve)
             self.timings.krylov_iterations += iterations
             if dx is not None:
                 self.timings.reused_factorizations += 1
                 self.timings.linear_solve_s += time.perf_counter() - t0
-                return dx
+                return dx, True
+            self.timings.failed_reuses += 1
         before = solver.analysis_s
         solver.factorize(A)
         dx = solver.solve(rhs)
@@ -168,7 +176,7 @@ class NewtonSolver:
         self.timings.linear_analysis_s += analysis
         self.timings.linear_solve_s += time.perf_counter() - t0 - analysis
         self.timings.factorizations += 1
-        return dx
+        return dx, False
 
     # -- scaled residual -------------------------------------------------------------------
     def _norms(self, ev: Evaluation, x: np.ndarray, t: float) -> tuple[float, list[float]]:
@@ -216,13 +224,19 @@ class NewtonSolver:
         reference = None  # merit after the first iteration, for divergence detection
         energy_ref = 0.0  # largest |dx_u . R_u| of this step's iterations (energy criterion)
         first_dx = None
+        reuse_failed = False  # a failed try ends the tries for this step
         for it in range(1, j.max_newton_iterations + 1):
             dc = target_c - x[self.con]
             rhs = -ev.residual[s.free_dofs]
             if self.con.size and np.any(dc):
                 rhs -= self.fc.matrix(ev.data) @ dc
+            # an old factorization only preconditions well once the step converges fast
+            history = [np.sqrt(merit0), *norms]
+            try_reuse = (not reuse_failed and len(history) >= 2
+                         and history[-1] < REUSE_RATIO * history[-2])
             try:
-                dxf = self._linear_solve(ev, rhs)
+                dxf, reused = self._linear_solve(ev, rhs, try_reuse)
+                reuse_failed = reuse_failed or (try_reuse and not reused)
             except LinearSolverError as err:
                 return StepOutcome(False, x, ev, it, norms, f"linear solver failure: {err}")
             dx = np.zeros(s.n)
