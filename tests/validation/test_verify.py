@@ -182,6 +182,33 @@ def test_fea_vs_model_reads_results_and_reports_difference_and_range(tmp_path, c
     assert outcome.status == "failed" and outcome.value == pytest.approx(25.0)
 
 
+def test_fea_vs_model_reads_a_fea_run_summary(tmp_path):
+    # a robot run's summary.json: groups from the cavity names, attitude from platform_moving;
+    # the attitude is the model's own at those pressures plus 4 deg, so the difference is 4
+    levels = [(10.0, 10.0, 0.0), (20.0, 20.0, 0.0)]
+    r = chain.forward(np.array(levels) / KPA_PER_MPA)
+    steps = [{"pressure_kpa": {f"cavity_E{i}_L{j}": p[i - 1] for i in (1, 2) for j in (1, 2, 3)},
+              "rigid_bodies": {"platform_moving": {"alpha_deg": float(np.degrees(a)) + 4.0,
+                                                   "theta_deg": float(np.degrees(t))}}}
+             for p, a, t in zip(levels, r.alpha_rad, r.theta_rad, strict=True)]
+    run = tmp_path / "r2"
+    run.mkdir()
+    (run / "summary.json").write_text(json.dumps(
+        {"case": "validation/cases/robot_two_groups.toml", "status": "converged",
+         "steps": steps}))
+    (tmp_path / "fae").mkdir()  # a summary of a case without the platform: not a result
+    (tmp_path / "fae" / "summary.json").write_text(json.dumps(
+        {"case": "fae_3d.toml", "steps": [{"pressure_kpa": {"cavity_L1": 45.0},
+                                           "rigid_bodies": {"platform_top": {}}}]}))
+    checks = fea_vs_model.checks(tmp_path)
+    assert [c.name for c in checks] == ["fea-vs-model.robot.robot_two_groups.alpha",
+                                        "fea-vs-model.robot.robot_two_groups.theta"]
+    alpha, theta = (run_check(c) for c in checks)
+    assert alpha.passed and alpha.value == pytest.approx(4.0, abs=1e-9)
+    assert alpha.details["states"] == 2
+    assert theta.value == pytest.approx(0.0, abs=1e-9)
+
+
 @pytest.mark.timeout(300)
 def test_quick_run_end_to_end_in_a_subprocess():
     """The acceptance command: ``pasoro verify --quick --json`` exits 0 with >= 25 checks."""

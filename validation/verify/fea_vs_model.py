@@ -6,7 +6,11 @@ any ``*.json`` in DIR (searched recursively) holding one object with
 
 - ``pressures_kpa``: list of ``[P1, P2, P3]`` group pressures (kPa) per converged state;
 - ``alpha_deg`` and ``theta_deg``: the FEA platform attitude at those states (deg);
-- optional ``case`` (a name; default the file's stem).
+- optional ``case`` (a name; default the file's stem);
+
+or a ``pasoro fea run`` ``summary.json`` of a robot case: its converged steps give the group
+pressures (group i: the mean of FAE i's cavities ``cavity_Ei_Lj``) and the attitude of the
+rigid body ``platform_moving``, and its ``case`` path names it.
 
 Each file gives two checks comparing ``alpha`` and ``theta`` with :func:`model.chain.forward`
 at the same pressures (the paper's law, default robot). It reports the largest difference,
@@ -36,8 +40,31 @@ THETA_MIN_ALPHA_DEG = 2.0
 THETA_BAND_DEG = 10.0
 
 
+def from_run_summary(summary: dict) -> dict | None:
+    """A ``pasoro fea run`` summary of a robot case as a result object (None: not one)."""
+    steps = summary.get("steps")
+    if not isinstance(steps, list) or not steps:
+        return None
+    pressures, alpha, theta = [], [], []
+    for step in steps:
+        body = (step.get("rigid_bodies") or {}).get("platform_moving")
+        cavities = step.get("pressure_kpa")
+        if body is None or not isinstance(cavities, dict):
+            return None
+        groups = []
+        for i in (1, 2, 3):
+            values = [v for k, v in cavities.items() if k.startswith(f"cavity_E{i}_")]
+            groups.append(float(np.mean(values)) if values else 0.0)
+        pressures.append(groups)
+        alpha.append(float(body["alpha_deg"]))
+        theta.append(float(body["theta_deg"]))
+    name = Path(str(summary.get("case") or "robot")).stem
+    return {"case": name, "pressures_kpa": pressures, "alpha_deg": alpha, "theta_deg": theta}
+
+
 def _load(path: Path) -> dict:
     data = json.loads(path.read_text(encoding="utf-8"))
+    data = from_run_summary(data) or data
     for key in ("pressures_kpa", "alpha_deg", "theta_deg"):
         if key not in data:
             raise ValueError(f"{path}: missing key {key!r} (need pressures_kpa, alpha_deg, "
@@ -101,7 +128,11 @@ def checks(results_dir: str | Path | None = None) -> list[Check]:
     out = []
     for path in files:
         try:
-            name = str(json.loads(path.read_text(encoding="utf-8")).get("case") or path.stem)
+            data = json.loads(path.read_text(encoding="utf-8"))
+            summary = from_run_summary(data)
+            if summary is None and "steps" in data:
+                continue  # a run summary, but not of a robot case
+            name = str((summary or data).get("case") or path.stem)
         except (json.JSONDecodeError, UnicodeDecodeError, AttributeError):
             continue  # not a result file (other JSON in the results tree)
         out += [_check(name, path), _check(name, path, "theta")]
