@@ -245,7 +245,7 @@ class NewtonSolver:
             first_dx = dx if it == 1 else first_dx
             # skip the tangent of a trial that the quadratic rate predicts to be converged
             likely_done = 10.0 * merit < j.tolerance or predicted_converged(
-                [np.sqrt(merit0), *norms], j.tolerance)
+                history, j.tolerance)
             slope = float(dxf @ ev.residual[s.free_dofs])
             trial, trial_ev, reason = self._line_search(x, dx, t, merit, not likely_done, slope)
             if trial is None:

@@ -22,7 +22,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-CASES_DIR = Path(__file__).resolve().parent / "cases"
+from validation.shipped_cases import case_file
 
 #: name -> (wall-time budget (s), peak-memory budget (GB) or None), from issue 10.
 BUDGETS: dict[str, tuple[float, float | None]] = {
@@ -32,24 +32,23 @@ BUDGETS: dict[str, tuple[float, float | None]] = {
 }
 
 
-def run_one(name: str, out_dir: Path, progress: Callable[..., None] | None = None
-            ) -> dict[str, Any]:
-    """Run the shipped case ``name`` in a child process; its figures (see module doc)."""
-    case = CASES_DIR / f"{name}.toml"
-    if not case.is_file():
-        known = ", ".join(sorted(p.stem for p in CASES_DIR.glob("*.toml")))
-        raise ValueError(f"case = {name!r} is not allowed: one of {known}")
+def run_one(name: str, case: Path, out_dir: Path,
+            progress: Callable[..., None] | None = None) -> dict[str, Any]:
+    """Run the case file ``case`` (named ``name``) in a child process; its figures (see
+    module doc). The child's stderr goes to ``out_dir/NAME/stderr.txt``, not to a pipe that
+    a long run could fill."""
     out = out_dir / name
+    out.mkdir(parents=True, exist_ok=True)
     cmd = [sys.executable, "-m", "validation.cli", "fea", "run", str(case), "--out", str(out),
            "--json", "--no-progress"]
     if progress is not None:
         progress("bench", 0, 1, f"{name}: running")
     start = time.perf_counter()
-    child = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-    _, status, usage = os.wait4(child.pid, 0)
+    with open(out / "stderr.txt", "wb") as err:
+        child = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=err)
+        _, status, usage = os.wait4(child.pid, 0)
     wall = time.perf_counter() - start
-    stderr = child.stderr.read().decode(errors="replace") if child.stderr else ""
-    child.stderr.close()
+    stderr = (out / "stderr.txt").read_text(errors="replace")
     code = os.waitstatus_to_exitcode(status)
     summary_path = out / "summary.json"
     summary = json.loads(summary_path.read_text()) if summary_path.is_file() else {}
@@ -95,13 +94,10 @@ def run_one(name: str, out_dir: Path, progress: Callable[..., None] | None = Non
 def run_cases(names: list[str], out_dir: str | Path,
               progress: Callable[..., None] | None = None) -> dict[str, Any]:
     """Run the named shipped cases one after the other; ``{"cases": [row, ...]}``."""
+    cases = [case_file(name, "--cases") for name in names]  # all before the first (long) run
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    for name in names:  # check every name before the first (long) run
-        if not (CASES_DIR / f"{name}.toml").is_file():
-            known = ", ".join(sorted(p.stem for p in CASES_DIR.glob("*.toml")))
-            raise ValueError(f"--cases {name!r} is not allowed: one of {known}")
-    rows = [run_one(name, out, progress) for name in names]
+    rows = [run_one(name, case, out, progress) for name, case in zip(names, cases, strict=True)]
     result = {"cases": rows, "cpu_count": os.cpu_count(), "command":
               "pasoro fea bench --cases " + " ".join(names)}
     (out / "bench.json").write_text(json.dumps(result, indent=2) + "\n")

@@ -49,8 +49,9 @@ def meshes(case: dict[str, Any]) -> list[tuple[str, dict[str, Any]]]:
 def shipped_case(name: str) -> dict[str, Any]:
     """The shipped case file ``validation/cases/NAME.toml`` as a dict (no VTU output)."""
     from validation.edge import files
+    from validation.shipped_cases import case_file
 
-    case = files.read_toml("case", Path(__file__).resolve().parent / "cases" / f"{name}.toml")
+    case = files.read_toml("case", case_file(name))
     case["output"] = {**case.get("output", {}), "vtu": False}
     return case
 

@@ -26,8 +26,8 @@ from typing import Any
 
 import numpy as np
 
-#: Where the shipped case files live (branch ``rigid``, issue 10).
-CASES_DIR = Path(__file__).resolve().parents[1] / "cases"
+from validation.shipped_cases import CASES_DIR
+
 #: The cases the report reads, in run order; the first is the quick one.
 CASE_NAMES = ("fae_axisym", "robot_one_group", "robot_two_groups", "robot_hold_sweep",
               "robot_blocked_force", "fae_3d")
