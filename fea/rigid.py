@@ -37,7 +37,7 @@ from fea.load_path import check_path, scale
 from fea.problem import Problem
 from fea.rigid_body import RigidBody, RigidBodyState
 from fea.rotation import exp_map, left_jacobian, skew
-from fea.system import Evaluation, System
+from fea.system import Evaluation, System, dof_maps
 
 #: body dof indices (into [cx, cy, cz, psi_x, psi_y, psi_z]) and tied displacement
 #: components per analysis
@@ -130,15 +130,8 @@ class RigidSystem:
                 body_paths.append(b.spec.path)
         self.dirichlet = _Dirichlet(inner.dirichlet, np.array(body_dofs, dtype=np.int64),
                                     np.array(body_values, dtype=float), body_paths)
-        free = np.ones(self.n, dtype=bool)
-        free[self.dirichlet.dofs] = False
-        free[self.tied] = False
-        self.free = free
-        self.free_dofs = np.flatnonzero(free)
-        self.free_map = np.full(self.n, -1)
-        self.free_map[free] = np.arange(free.sum())
-        self.con_map = np.full(self.n, -1)
-        self.con_map[self.dirichlet.dofs] = np.arange(self.dirichlet.dofs.size)
+        self.free, self.free_dofs, self.free_map, self.con_map = dof_maps(
+            self.n, self.dirichlet.dofs, self.tied)
         self._build_pattern()
         self._target: np.ndarray | None = None
         self.data_size = self.pattern.nnz

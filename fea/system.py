@@ -212,6 +212,21 @@ def validate(problem: Problem) -> None:
             )
 
 
+def dof_maps(n: int, constrained: np.ndarray, tied: np.ndarray | None = None
+             ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(free mask, free dofs, dof -> free index, dof -> constrained index; -1 elsewhere) of
+    ``n`` unknowns with ``constrained`` (prescribed) and ``tied`` (eliminated) dofs."""
+    free = np.ones(n, dtype=bool)
+    free[constrained] = False
+    if tied is not None:
+        free[tied] = False
+    free_map = np.full(n, -1)
+    free_map[free] = np.arange(free.sum())
+    con_map = np.full(n, -1)
+    con_map[constrained] = np.arange(constrained.size)
+    return free, np.flatnonzero(free), free_map, con_map
+
+
 class System:
     """Bases, dof maps, material fields and the assembly of residual and tangent."""
 
@@ -286,14 +301,8 @@ class System:
         self.surface_positions = self.pattern.positions(list(range(n_cell_blocks, n_blocks)))
         if self.embedded is not None:  # the wires' four blocks are the last ones
             self.embedded_positions = self.pattern.positions(list(range(n_blocks, n_blocks + 4)))
-        free = np.ones(self.n, dtype=bool)
-        free[self.dirichlet.dofs] = False
-        self.free = free
-        self.free_dofs = np.flatnonzero(free)
-        self.free_map = np.full(self.n, -1)
-        self.free_map[free] = np.arange(free.sum())
-        self.con_map = np.full(self.n, -1)
-        self.con_map[self.dirichlet.dofs] = np.arange(self.dirichlet.dofs.size)
+        self.free, self.free_dofs, self.free_map, self.con_map = dof_maps(
+            self.n, self.dirichlet.dofs)
 
     # -- pattern ---------------------------------------------------------------------------
     def _local_u(self, pd: PointData) -> np.ndarray:

@@ -99,7 +99,8 @@ def register(top: argparse._SubParsersAction, common: argparse.ArgumentParser) -
                    help="run only checks whose name matches this glob (repeatable, or "
                    "comma-separated), e.g. 'fea.*' or '*tangent*'")
     p.add_argument("--results", metavar="DIR",
-                   help="directory of cached robot FEA results (*.json) for the fea-vs-model "
-                   "checks; without it they are skipped")
+                   help="directory of robot FEA results for the fea-vs-model checks: result "
+                   "*.json files or pasoro fea run output folders (summary.json); without it "
+                   "they are skipped")
     p.add_argument("--list", action="store_true", help="list the selected checks, run none")
     p.set_defaults(handler=_cmd_verify)
