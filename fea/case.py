@@ -234,6 +234,7 @@ class SolverSpec(_Strict):
     tolerance: Annotated[float, Field(gt=0, lt=1e-2)] = 1e-8
     linear_solver: Literal["auto", "pardiso", "superlu"] = "auto"
     reuse_factorization: Literal["auto", "always", "never"] = "never"
+    stabilize: Annotated[float, Field(ge=0, lt=0.1)] = 0.0
 
 
 StrictBool = Annotated[bool, Field(strict=True)]

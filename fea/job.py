@@ -34,6 +34,9 @@ class Job:
         GMRES preconditioned with the last factorization, and refactors only when that does
         not converge. Off by default: on the 3D FAE it cost more GMRES work than it saved
         in factorizations (docs/fea.md).
+    stabilize: 0 (default: off) or the share of the first step's work that viscous
+        pseudo-forces may dissipate (Abaqus' default 2e-4): a step that fails is retried
+        stabilized and then polished without them (:mod:`fea.stabilization`).
     """
 
     steps: int = 10
@@ -45,6 +48,7 @@ class Job:
     vtu: bool = True
     every_step: bool = True
     reuse_factorization: Literal["auto", "always", "never"] = "never"
+    stabilize: float = 0.0
 
     def __post_init__(self) -> None:
         if not isinstance(self.steps, int) or isinstance(self.steps, bool) or self.steps < 1:
@@ -65,6 +69,9 @@ class Job:
             raise ValueError(
                 f"reuse_factorization = {self.reuse_factorization!r} is not allowed: 'auto', "
                 "'always' or 'never'")
+        if not (isinstance(self.stabilize, int | float) and 0.0 <= self.stabilize < 0.1):
+            raise ValueError(
+                f"stabilize = {self.stabilize!r} is not allowed: in [0, 0.1) (0: off)")
         lo, hi = self.det_f_range
         if not (0.0 < lo < 1.0 < hi and math.isfinite(hi)):
             raise ValueError(

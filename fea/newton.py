@@ -28,6 +28,13 @@ from fea.linear_solver import (
 )
 from fea.problem import Problem, Rotation, Solution, StepResult
 from fea.rigid import make_system
+from fea.stabilization import (
+    POLISH_ITERATIONS,
+    Stabilization,
+    add_diagonal,
+    diagonal_positions,
+    lumped_mass,
+)
 from fea.system import Evaluation
 
 #: ``progress(stage, done, total, info)``: the project's plain progress callback.
@@ -37,6 +44,16 @@ MAX_CUTS = 8
 EASY_ITERATIONS = 4
 GROWTH = 1.5
 LINE_SEARCH_CUTS = 6
+#: A step has stalled when its last STALL_WINDOW residuals stay above STALL_RATIO of the
+#: smallest one before them (from iteration STALL_FROM): a plateau at a fold's bifurcation
+#: that the remaining iterations would not leave (docs/fea.md, "Stabilization").
+STALL_WINDOW = 5
+STALL_RATIO = 0.9
+STALL_FROM = 8
+#: A stabilized step that fails is retried with the damping raised this much, at most
+#: DAMPING_RAISES times (Abaqus' adaptive stabilization raises it likewise).
+DAMPING_GROWTH = 10.0
+DAMPING_RAISES = 2
 DIVERGENCE = 1e10
 #: A Newton iteration tries a reused factorization (``Job.reuse_factorization``) only when
 #: the step's last residual fell below this fraction of the one before.
@@ -85,6 +102,7 @@ class StepOutcome:
     norms: list[float]
     reason: str = ""
     first_dx: np.ndarray | None = None  # the first Newton correction (initial slope)
+    stabilization: dict | None = None  # a stabilized step's viscous energy and force
 
 
 class NewtonSolver:
@@ -116,6 +134,15 @@ class NewtonSolver:
         # force ~ stress * area; plane strain: per unit thickness, area ~ L
         area = np.sqrt(volume) if s.analysis == "plane_strain" else volume ** (2.0 / 3.0)
         self.force_floor = FORCE_FLOOR * mu * area
+        self.stab: Stabilization | None = None
+        self._diag: tuple[np.ndarray, np.ndarray] | None = None
+        if job.stabilize > 0.0:
+            mass = np.zeros(s.n)
+            m = lumped_mass(s.basis_u)
+            mass[: m.size] = m
+            free = np.zeros(s.n, dtype=bool)
+            free[s.free_dofs] = True
+            self.stab = Stabilization(mass * free, job.stabilize)
 
     # -- linear algebra --------------------------------------------------------------------
     def _solver_for(self, ev: Evaluation) -> DirectSolver:
@@ -161,6 +188,10 @@ class NewtonSolver:
         t0 = time.perf_counter()
         solver = self._solver_for(ev)
         A = self.ff.matrix(ev.data)
+        if self.stab is not None and self.stab.active:
+            if self._diag is None:
+                self._diag = diagonal_positions(A)
+            A = add_diagonal(A, self.stab.diagonal()[self.system.free_dofs], *self._diag)
         if try_reuse and self._reuse(solver, rhs.size):
             dx, iterations = reused_factor_solve(A, rhs, solver.solve)
             self.timings.krylov_iterations += iterations
@@ -199,6 +230,8 @@ class NewtonSolver:
     def _evaluate(self, x: np.ndarray, t: float, tangent: bool) -> Evaluation:
         t0 = time.perf_counter()
         ev = self.system.evaluate(x, t, tangent)
+        if self.stab is not None and self.stab.active:
+            ev.residual = ev.residual + self.stab.force(x)
         dt = time.perf_counter() - t0
         if tangent:
             self.timings.assembly_s += dt
@@ -207,10 +240,13 @@ class NewtonSolver:
         return ev
 
     # -- one load step ---------------------------------------------------------------------
-    def step(self, x_start: np.ndarray, t: float, base: np.ndarray | None = None) -> StepOutcome:
+    def step(self, x_start: np.ndarray, t: float, base: np.ndarray | None = None,
+             max_iterations: int | None = None) -> StepOutcome:
         """Newton iterations at load factor t from the predictor x_start (``base``: the last
-        converged state, for the energy scale of the step; default x_start)."""
+        converged state, for the energy scale of the step; default x_start; at most
+        ``max_iterations``, default the job's)."""
         j = self.job
+        n_max = j.max_newton_iterations if max_iterations is None else max_iterations
         s = self.system
         x = x_start.copy()
         u_base = (x_start if base is None else base)[: s.n_u]
@@ -225,7 +261,7 @@ class NewtonSolver:
         energy_ref = 0.0  # largest |dx_u . R_u| of this step's iterations (energy criterion)
         first_dx = None
         reuse_failed = False  # a failed try ends the tries for this step
-        for it in range(1, j.max_newton_iterations + 1):
+        for it in range(1, n_max + 1):
             dc = target_c - x[self.con]
             rhs = -ev.residual[s.free_dofs]
             if self.con.size and np.any(dc):
@@ -265,13 +301,64 @@ class NewtonSolver:
             reference = merit if reference is None else reference
             if not np.isfinite(merit) or merit > DIVERGENCE * max(reference, 1e-300):
                 return StepOutcome(False, x, ev, it, norms, "diverged (residual grew)")
+            if stalled(norms):
+                return StepOutcome(False, x, ev, it, norms, (
+                    f"stalled: the residual stayed at {norms[-1]:.2e} for {STALL_WINDOW} "
+                    f"iterations (relative residuals {', '.join(f'{v:.2e}' for v in parts)})"))
             if ev.data is None:
                 ev = self._evaluate(x, t, True)
         return StepOutcome(
-            False, x, ev, j.max_newton_iterations, norms,
-            f"no convergence in {j.max_newton_iterations} Newton iterations "
+            False, x, ev, n_max, norms,
+            f"no convergence in {n_max} Newton iterations "
             f"(relative residuals {', '.join(f'{v:.2e}' for v in parts)})",
         )
+
+    def _stabilized_step(self, x: np.ndarray, t: float, t_new: float) -> StepOutcome:
+        """The step t -> t_new from x with viscous forces (:mod:`fea.stabilization`), the
+        damping raised by ``DAMPING_GROWTH`` after a failure (at most ``DAMPING_RAISES``
+        times; a raise that worked is kept for the next steps), then polished without them;
+        the outcome's ``stabilization`` says how it ended."""
+        s = self.system
+        stab = self.stab
+        c_start = stab.c
+        spent = 0  # Newton iterations of failed tries
+        for raises in range(DAMPING_RAISES + 1):
+            stab.start(x, t_new - t)
+            try:
+                out = self.step(x, t_new)
+                if out.converged:
+                    dissipated = stab.dissipated(out.x)
+                    scale = max(out.evaluation.external_norm, self.force_floor)
+                    force_ratio = float(
+                        np.linalg.norm(stab.force(out.x)[s.free_dofs]) / scale)
+            finally:
+                stab.stop()
+            if out.converged:
+                break
+            spent += out.iterations
+            if raises < DAMPING_RAISES:
+                stab.c *= DAMPING_GROWTH
+                self._report(t, f"stabilized step to t = {t_new:.4g} failed ({out.reason}); "
+                                f"damping x{stab.c / stab.c0:g}")
+        if not out.converged:
+            stab.c = c_start
+            out.iterations = spent
+            out.reason = (f"stabilized step (damping up to x{DAMPING_GROWTH**DAMPING_RAISES:g}"
+                          f"): {out.reason}")
+            return out
+        work = self._step_work(out.x[: s.n_u] - x[: s.n_u], out.evaluation)
+        polish = self.step(out.x, t_new, x, max_iterations=POLISH_ITERATIONS)
+        info = {
+            "damping_factor": stab.c / stab.c0,
+            "dissipated_energy_ratio": dissipated / work if work > 0.0 else float("nan"),
+            "viscous_force_ratio": force_ratio,
+            "stabilized_iterations": out.iterations,
+            "polished": polish.converged,
+        }
+        kept = polish if polish.converged else out
+        kept.iterations = spent + out.iterations + polish.iterations
+        kept.stabilization = info
+        return kept
 
     def _correction_energy(self, dx: np.ndarray, new: Evaluation, old: Evaluation) -> float:
         """|du . (R_u(new) - R_u(old))| on all u dofs: the secant work of one correction
@@ -378,18 +465,29 @@ class NewtonSolver:
         volumes = dict(self._evaluate(x, 0.0, False).volumes)
         self._volumes0 = dict(volumes)
         unphysical = ""  # the first non-physical state met since the last converged step
+        stabilizing = False  # once a step needed stabilization, the next ones start with it
+        stabilized = polished = 0
         self._report(0.0, f"{s.n} DOFs")
         try:
             while t < 1.0 - 1e-12:
                 t_new = min(1.0, t + dt)
                 if 1.0 - t_new < 1e-9:
                     t_new = 1.0
-                x_pred = extrapolate(history, t_new, slope0)
-                out = self.step(x_pred, t_new, x)
-                if not out.converged and len(history) > 1:
-                    # the extrapolated predictor can be worse than the last state: retry it
-                    total_iterations += out.iterations
-                    out = self.step(x, t_new)
+                if stabilizing:
+                    out = self._stabilized_step(x, t, t_new)
+                else:
+                    x_pred = extrapolate(history, t_new, slope0)
+                    out = self.step(x_pred, t_new, x)
+                    if not out.converged and len(history) > 1:
+                        # the extrapolated predictor can be worse than the last state: retry
+                        total_iterations += out.iterations
+                        out = self.step(x, t_new)
+                    if not out.converged and self.stab is not None and self.stab.ready:
+                        total_iterations += out.iterations
+                        self._report(t, f"step to t = {t_new:.4g} failed ({out.reason}); "
+                                        "stabilized retry")
+                        out = self._stabilized_step(x, t, t_new)
+                        stabilizing = out.converged
                 total_iterations += out.iterations
                 if out.converged:
                     reason = self._unphysical(out, volumes)
@@ -399,6 +497,12 @@ class NewtonSolver:
                 if out.converged:
                     if len(history) == 1 and out.first_dx is not None:
                         slope0 = out.first_dx / t_new
+                    if self.stab is not None and not self.stab.ready:
+                        self.stab.calibrate(out.x - x, self._step_work(
+                            out.x[: s.n_u] - x[: s.n_u], out.evaluation), t_new - t)
+                    if out.stabilization is not None:
+                        stabilized += 1
+                        polished += bool(out.stabilization["polished"])
                     history = [*history[-3:], (t_new, out.x)]
                     x, t = out.x, t_new
                     self._t_done = t
@@ -428,6 +532,9 @@ class NewtonSolver:
         converged = bool(steps) and t >= 1.0 - 1e-12 and message == "converged"
         if not steps and message == "converged":
             message = "no step converged"
+        if stabilized:
+            message += (f" ({stabilized} steps stabilized, {polished} of them polished to "
+                        "equilibrium)")
         return Solution(
             problem=p,
             basis_u=s.basis_u,
@@ -466,8 +573,19 @@ class NewtonSolver:
             ),
             u=u,
             p=x[s.n_u : s.n_u + s.n_p].copy() if s.mixed else None,
-            extra={"rigid_bodies": dict(ev.rigid_bodies)} if ev.rigid_bodies else {},
+            extra={
+                **({"rigid_bodies": dict(ev.rigid_bodies)} if ev.rigid_bodies else {}),
+                **({"stabilization": out.stabilization} if out.stabilization else {}),
+            },
         )
+
+
+def stalled(norms: list[float]) -> bool:
+    """Whether the last ``STALL_WINDOW`` residual norms all stay above ``STALL_RATIO`` of the
+    smallest one before them (checked from iteration ``STALL_FROM``)."""
+    if len(norms) < max(STALL_FROM, STALL_WINDOW + 1):
+        return False
+    return min(norms[-STALL_WINDOW:]) > STALL_RATIO * min(norms[:-STALL_WINDOW])
 
 
 def predicted_converged(norms: list[float], tol: float) -> bool:

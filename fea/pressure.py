@@ -32,6 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 import skfem
 
+from fea import mapping
 from fea.constitution import invariants
 from fea.forms import PointData, deformation_gradient, displacement, point_data, virtual_contract
 from fea.problem import Analysis, Region
@@ -120,9 +121,7 @@ def facet_basis(region: Region, boundary: str, basis_u: skfem.CellBasis) -> skfe
             f"(available: {sorted(region.boundaries)})"
         )
     facets = np.asarray(region.boundaries[boundary], dtype=np.int64)
-    return skfem.FacetBasis(
-        region.mesh, basis_u.elem, facets=facets, intorder=facet_intorder(region.mesh)
-    )
+    return mapping.facet_basis(region.mesh, basis_u.elem, facets, facet_intorder(region.mesh))
 
 
 def enclosed_volume(

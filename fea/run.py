@@ -25,6 +25,7 @@ from typing import Any
 
 import numpy as np
 
+from fea import mapping
 from fea.case import COMPONENTS, Case, build_materials
 from fea.case_reinforcement import build_reinforcements
 from fea.case_rigid import AXIAL, rigid_step_fields
@@ -133,6 +134,7 @@ def build_job(case: Case, out_dir: str | Path | None) -> Job:
         tolerance=case.solver.tolerance,
         linear_solver=case.solver.linear_solver,
         reuse_factorization=case.solver.reuse_factorization,
+        stabilize=case.solver.stabilize,
         output_dir=None if out_dir is None else Path(out_dir),
         vtu=case.output.vtu,
         every_step=case.output.every_step,
@@ -160,7 +162,7 @@ class MeanAxialDisplacement:
         mesh = region.mesh
         facets = np.asarray(region.boundaries[boundary], dtype=np.int64)
         element = skfem.ElementVector(_elements(mesh)[0])  # the solver's dof numbering
-        self.basis = skfem.FacetBasis(mesh, element, facets=facets, intorder=4)
+        self.basis = mapping.facet_basis(mesh, element, facets, 4)
         self.axis = 2 if mesh.dim() == 3 else 1
         weight = np.asarray(self.basis.dx)
         if region.analysis == "axisymmetric":
@@ -217,6 +219,8 @@ def step_row(case: Case, step: StepResult, top: MeanAxialDisplacement | None = N
     if found is not None:
         row["elongation_mm"], row["elongation_source"] = found
     row.update(rigid_step_fields(step.extra.get("rigid_bodies", {})))
+    if "stabilization" in step.extra:
+        row["stabilization"] = dict(step.extra["stabilization"])
     row["reactions"] = {k: np.asarray(v).tolist() for k, v in step.reactions.items()}
     return row
 
@@ -351,7 +355,15 @@ def run_region(
         if on_step is not None:
             on_step(step)
 
-    solution = solve(problem, job, progress=progress, on_step=keep)  # VTU first, then keep
+    try:
+        solution = solve(problem, job, progress=progress, on_step=keep)  # VTU first, then keep
+    except KeyboardInterrupt:  # SIGINT, or SIGTERM through the command line
+        summary.update({"status": "stopped", "converged": False,
+                        "message": f"interrupted after {len(rows)} converged steps",
+                        "wall_s": time.perf_counter() - start})
+        if out is not None:
+            write_summary(out / "summary.json", summary)
+        raise
     summary.update({
         "dofs": solution.dofs,
         "linear_solver": solution.linear_solver,

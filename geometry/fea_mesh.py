@@ -43,11 +43,11 @@ from typing import Any
 
 import numpy as np
 
-from geometry import coil_path, membrane, mesh, profile, solids
+from geometry import arc_nodes, coil_path, membrane, mesh, profile, solids
 from geometry.parameters import FAEParameters, RobotGeometryParameters
 
 #: Bumped when the mesh a given input produces changes (part of the input hash).
-FORMAT_VERSION = 4
+FORMAT_VERSION = 5
 KINDS = ("fau", "fae", "robot")
 ANALYSES = ("3d", "axisymmetric")
 #: Global element size (mm) of the shipped FEA meshes.
@@ -542,7 +542,24 @@ def _mesh_3d(kind: str, params: RobotGeometryParameters, fae: FAEParameters, siz
         for name in ("base", "top"):
             groups[name] = sorted(s for i in (1, 2, 3) for s in groups.get(f"{name}_E{i}", []))
     _add_groups(3, groups)
-    return f"structured ({len(pieces)} transfinite pieces)"
+    kept = _arc_midside_nodes(frames)
+    return (f"structured ({len(pieces)} transfinite pieces); midside nodes on arcs about the "
+            f"axis, {kept} elements kept straight")
+
+
+def _arc_midside_nodes(frames: list[_Frame]) -> int:
+    """Move the tetra10 midside nodes onto arcs about their FAE's axis
+    (:mod:`geometry.arc_nodes`); return how many elements stay straight."""
+    import gmsh
+
+    tags, xyz, cells, _ = _quadratic_cells(3)
+    axes = np.array([[f.x, f.y] for f in frames])
+    centre = xyz[cells[:, :4]].mean(axis=1)[:, :2]
+    nearest = np.argmin(np.linalg.norm(centre[:, None, :] - axes[None], axis=2), axis=1)
+    new, kept = arc_nodes.curved_midside_nodes(cells, xyz, axes, nearest)
+    for i in np.flatnonzero(np.any(new != xyz, axis=1)):
+        gmsh.model.mesh.setNode(int(tags[i]), new[i].tolist(), [])
+    return kept
 
 
 def _drop_groups() -> None:
@@ -599,22 +616,28 @@ def _add_coil(dim_cell: int, points: list[np.ndarray]) -> int:
     return len(c)
 
 
-def _collect(dim: int) -> tuple[int, int, np.ndarray, float]:
-    """Nodes, elements, straight-corner coordinates and min scaled Jacobian of the mesh."""
+def _quadratic_cells(dim: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(node tags, node coordinates (n, 3), quadratic cells as node indices (tetra10 or
+    triangle6, gmsh order), the cells' raw node tags) of the current gmsh mesh."""
     import gmsh
 
     etype = mesh.TET10 if dim == 3 else mesh.TRI6
     tags, coords, _ = gmsh.model.mesh.getNodes()
+    tags = tags.astype(np.int64)
     where = np.full(int(tags.max()) + 1, -1, dtype=np.int64)
-    where[tags.astype(np.int64)] = np.arange(len(tags))
-    xyz = coords.reshape(-1, 3)[:, :dim]
+    where[tags] = np.arange(len(tags))
     _, conn = gmsh.model.mesh.getElementsByType(etype)
-    npe = 10 if dim == 3 else 6
-    cells = np.asarray(conn, dtype=np.int64).reshape(-1, npe)[:, : dim + 1]
-    corners = xyz[where[cells]]
+    conn = np.asarray(conn, dtype=np.int64)
+    cells = where[conn].reshape(-1, 10 if dim == 3 else 6)
+    return tags, coords.reshape(-1, 3), cells, conn
+
+
+def _collect(dim: int) -> tuple[int, int, np.ndarray, float]:
+    """Nodes, elements, straight-corner coordinates and min scaled Jacobian of the mesh."""
+    _, xyz, cells, conn = _quadratic_cells(dim)
+    corners = xyz[:, :dim][cells[:, : dim + 1]]
     sj = mesh.scaled_jacobian(corners)
-    used = np.unique(np.asarray(conn, dtype=np.int64))
-    return len(used), len(cells), corners, float(sj.min())
+    return len(np.unique(conn)), len(cells), corners, float(sj.min())
 
 
 def _group_counts() -> dict[str, int]:

@@ -37,6 +37,27 @@ from geometry.parameters import FAEParameters, FAUParameters, RobotGeometryParam
 #: Points per coil turn on the interpolating helix spline (chord error < 0.1 % of radius).
 HELIX_POINTS_PER_TURN = 16
 
+#: gmsh's initialisation resets these signals to the C default, dropping Python's handlers
+#: (a SIGTERM then killed ``pasoro fea run`` before it could write "stopped").
+_GMSH_RESET_SIGNALS = ("SIGTERM",)
+
+
+def _python_signal_handlers() -> dict:
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        return {}
+    return {name: signal.getsignal(getattr(signal, name)) for name in _GMSH_RESET_SIGNALS}
+
+
+def _restore_signal_handlers(handlers: dict) -> None:
+    import signal
+
+    for name, handler in handlers.items():
+        if callable(handler) or handler in (signal.SIG_IGN, signal.SIG_DFL):
+            signal.signal(getattr(signal, name), handler)
+
 
 @contextlib.contextmanager
 def gmsh_session(threads: int = 2, name: str = "pasoro") -> Iterator[object]:
@@ -52,7 +73,9 @@ def gmsh_session(threads: int = 2, name: str = "pasoro") -> Iterator[object]:
 
     owner = not gmsh.isInitialized()
     if owner:
+        handlers = _python_signal_handlers()
         gmsh.initialize(readConfigFiles=False, interruptible=False)
+        _restore_signal_handlers(handlers)
     try:
         previous = None if owner else gmsh.model.getCurrent()
         gmsh.option.setNumber("General.Terminal", 0)

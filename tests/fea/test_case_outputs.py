@@ -151,9 +151,11 @@ def test_volume_control_keys_are_checked(edit, message):
     assert message in str(info.value)
 
 
-def test_a_killed_run_keeps_a_readable_summary_and_its_vtu_files(tmp_path):
+@pytest.mark.parametrize("signame", ["SIGKILL", "SIGTERM"])
+def test_a_killed_run_keeps_a_readable_summary_and_its_vtu_files(tmp_path, signame):
     """kill -9 a real ``pasoro fea run`` once two steps are on disk: summary.json is whole
-    JSON (written atomically) and every file it lists exists."""
+    JSON (written atomically) and every file it lists exists. SIGTERM stops it as Ctrl-C
+    does: exit 130, and the summary says "stopped" after its converged steps."""
     import os
     import signal
     import subprocess
@@ -176,13 +178,18 @@ def test_a_killed_run_keeps_a_readable_summary_and_its_vtu_files(tmp_path):
                 break
             time.sleep(0.2)
         assert proc.poll() is None, "the run ended before it could be killed"
-        proc.send_signal(signal.SIGKILL)
-        proc.wait(timeout=60)
+        proc.send_signal(getattr(signal, signame))
+        code = proc.wait(timeout=60)
     finally:
         if proc.poll() is None:
             proc.kill()
     summary = json.loads((out / "summary.json").read_text())
-    assert summary["status"] == "running" and len(summary["steps"]) >= 2
+    assert len(summary["steps"]) >= 2
+    if signame == "SIGKILL":
+        assert summary["status"] == "running"
+    else:
+        assert code == 130 and summary["status"] == "stopped" and not summary["converged"]
+        assert summary["message"] == f"interrupted after {len(summary['steps'])} converged steps"
     assert all(Path(f).is_file() for f in summary["files"])
     vtu = sorted(out.glob("step_*.vtu"))
     assert len(vtu) >= len(summary["steps"])  # a step's VTU is written before its row

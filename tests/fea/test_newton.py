@@ -111,7 +111,19 @@ def test_failed_solve_keeps_last_converged_steps_and_says_why():
     assert sol.message.startswith("max step cuts (8) reached at load factor")
     assert sol.steps and 0.5 <= sol.steps[-1].load_factor < 1 / 1.2
     assert np.isfinite(sol.steps[-1].u).all()
-    assert "inverted element" in sol.message or "no convergence" in sol.message
+    assert any(why in sol.message for why in ("inverted element", "no convergence", "stalled"))
+
+
+def test_stall_detection_on_a_plateau_and_not_on_a_slow_start():
+    from fea.newton import STALL_FROM, stalled
+
+    # the 37.5 kPa step of robot_one_group: a plateau at ~8e-4
+    plateau = [1.4e-1, 2.0e-3, 7.4e-4, 8.2e-4, 8.2e-4, 8.1e-4, 8.0e-4, 8.1e-4]
+    assert stalled(plateau)
+    assert not stalled(plateau[: STALL_FROM - 1])
+    # fae_3d's first step: the residual rises before Newton's quadratic phase
+    slow = [0.74, 0.65, 0.71, 0.87, 0.65, 0.34, 0.048, 2e-3, 4e-6]
+    assert not any(stalled(slow[:k]) for k in range(1, len(slow) + 1))
 
 
 def test_adaptive_steps_cut_back_and_still_reach_the_load():

@@ -75,15 +75,20 @@ def test_fau_3d_groups_silicone_only_and_progress(fau3d):
 
 def test_fau_3d_silicone_volume_is_the_envelope_minus_the_air(fau3d):
     """No wire hole: the tets fill the revolved silicone outline (Pappus, exact for the
-    straight profile) up to the chordal error of the faceted circles (outer surface and
-    cavity both lose volume, < 1 %); a hole for the wire would remove 2.4 %."""
+    straight profile): the corner tetrahedra up to the chordal error of the faceted circles
+    (< 1 %), the quadratic ones with arc midside nodes to 2e-4; a hole for the wire would
+    remove 2.4 %."""
     from geometry import profile
+    from geometry.arc_nodes import volume_mm3
 
     _, m, _ = fau3d
     x = m.points[m.cells_dict["tetra10"][:, :4]]
     vol = np.abs(np.linalg.det(x[:, 1:] - x[:, :1])).sum() / 6
     exact = profile.pappus_volume_mm3(profile.silicone_outline(FAU))
     assert vol == pytest.approx(exact, rel=0.01)
+    # the quadratic elements, midside nodes on arcs (meshio's VTK order back to gmsh's)
+    x10 = m.points[m.cells_dict["tetra10"][:, [0, 1, 2, 3, 4, 5, 6, 7, 9, 8]]]
+    assert volume_mm3(x10) == pytest.approx(exact, rel=2e-4)
     assert math.pi * (FAU.wire_diameter_mm / 2) ** 2 * coil_path.helix_length_mm(FAU) > \
         0.02 * exact
 

@@ -117,3 +117,27 @@ def test_robot_tags_and_fae_positions():
         _, _, zmin, _, _, zmax = gmsh.model.getBoundingBox(-1, -1)
         assert zmin == pytest.approx(-params.platform_thickness_mm, abs=1e-5)
         assert zmax == pytest.approx(75.0 + params.platform_thickness_mm, abs=1e-5)
+
+
+def test_gmsh_session_keeps_the_python_sigterm_handler():
+    """gmsh's initialisation resets SIGTERM to the C default; after a session a SIGTERM still
+    reaches Python's handler (in a child process: the broken case would kill it)."""
+    import subprocess
+    import sys
+
+    code = (
+        "import os, signal, time\n"
+        "def stop(*_): raise KeyboardInterrupt\n"
+        "signal.signal(signal.SIGTERM, stop)\n"
+        "from geometry.solids import gmsh_session\n"
+        "with gmsh_session():\n"
+        "    pass\n"
+        "try:\n"
+        "    os.kill(os.getpid(), signal.SIGTERM)\n"
+        "    time.sleep(5)\n"
+        "except KeyboardInterrupt:\n"
+        "    print('handled')\n"
+    )
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=120, check=False)
+    assert proc.returncode == 0 and proc.stdout.strip() == "handled", proc.stderr

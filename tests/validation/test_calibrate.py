@@ -246,6 +246,25 @@ def test_loop_law_fitted_to_the_paper_law_reproduces_its_angles():
         assert two[pressure] == pytest.approx(alpha, rel=1e-9)
 
 
+def test_robot_fea_alpha_picks_the_fig19_steps_of_robot_runs():
+    from validation.calibrate.loop import robot_fea_alpha
+
+    def step(p1, p2, alpha):
+        cavities = {f"cavity_E1_L{j}": p1 for j in (1, 2, 3)}
+        cavities |= {f"cavity_E2_L{j}": p2 for j in (1, 2, 3)}
+        return {"pressure_kpa": cavities,
+                "rigid_bodies": {"platform_moving": {"alpha_deg": alpha, "theta_deg": 0.0}}}
+
+    one = {"steps": [step(5.0, 0.0, 7.0), step(10.0, 0.0, 15.0), step(15.0, 0.0, 21.0)]}
+    hold = {"steps": [step(10.0, 20.0, 30.5), step(10.0, 25.0, 33.0)]}  # group 1 held
+    found = robot_fea_alpha([one, hold])
+    # (10, 20) is "hold 20 / sweep 10" as it stands and "hold 10 / sweep 20" mirrored
+    assert found == {"one group 10": 15.0, "hold 10 / sweep 20": 30.5,
+                     "hold 20 / sweep 10": 30.5}
+    # a step without the platform's pose is not an angle
+    assert robot_fea_alpha([{"steps": [{"pressure_kpa": {"cavity_E1_L1": 10.0}}]}]) == {}
+
+
 def test_fea_run_meshes_a_part_case(tmp_path, monkeypatch):
     # `pasoro fea run` reads a [part] case: the mesh is built (into the cache) and the case
     # comes back as a mesh case whose groups the shipped case's boundaries name

@@ -21,7 +21,7 @@ from validation.cli.fea import case_from_dict
 from validation.edge import files
 
 CASES = Path(__file__).resolve().parents[2] / "validation" / "cases"
-SHIPPED = ("fau_axisym", "fae_axisym", "fae_3d", "robot_one_group", "robot_two_groups",
+SHIPPED = ("fau_axisym", "fau_3d", "fae_axisym", "fae_3d", "robot_one_group", "robot_two_groups",
            "robot_hold_sweep", "robot_blocked_force")
 
 

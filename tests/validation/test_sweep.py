@@ -182,6 +182,25 @@ def test_local_cluster_two_workers_then_every_point_skipped(tmp_path, capsys):
     assert code == 0 and (second["done"], second["skipped"]) == (0, 4)
 
 
+def test_local_workers_keep_glibcs_adaptive_mmap_threshold():
+    """Dask's nanny sets MALLOC_TRIM_THRESHOLD_ for its workers, which made the FEA assembly
+    1.85x slower there; the study's local workers start without it, with the thread caps."""
+    import dask
+    import distributed  # noqa: F401  (registers the distributed config)
+
+    from validation.sweep.engine import NANNY_ENV_DROPPED, dask_client
+
+    assert "MALLOC_TRIM_THRESHOLD_" in dask.config.get("distributed.nanny.pre-spawn-environ")
+    with dask_client(workers=1) as client:
+        env = client.run(lambda: {k: os.environ.get(k) for k in
+                                  ("MALLOC_TRIM_THRESHOLD_", "MKL_NUM_THREADS")})
+    (worker_env,) = env.values()
+    assert all(worker_env[k] is None for k in NANNY_ENV_DROPPED)
+    assert worker_env["MKL_NUM_THREADS"] == "1"
+    # and the caller's configuration is left as it was
+    assert "MALLOC_TRIM_THRESHOLD_" in dask.config.get("distributed.nanny.pre-spawn-environ")
+
+
 def test_a_failing_point_is_recorded_and_the_others_finish(tmp_path, capsys):
     # One Newton iteration per step can never meet the tolerance: the solver gives up and
     # says why; 25 iterations converge.

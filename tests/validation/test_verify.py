@@ -209,6 +209,35 @@ def test_fea_vs_model_reads_a_fea_run_summary(tmp_path):
     assert theta.value == pytest.approx(0.0, abs=1e-9)
 
 
+def test_full_solves_the_shipped_robot_cases_through_the_cache(tmp_path, monkeypatch):
+    """--full's robot checks read the shipped case's result from the verify cache (here a
+    run written there beforehand: the model's attitude plus 6 deg, so the difference is 6);
+    the quick level does not have them."""
+    from validation.report import fea_source
+
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    levels = [(10.0, 0.0, 0.0), (20.0, 0.0, 0.0), (30.0, 0.0, 0.0)]
+    r = chain.forward(np.array(levels) / KPA_PER_MPA)
+    steps = [{"pressure_kpa": {f"cavity_E1_L{j}": p[0] for j in (1, 2, 3)},
+              "rigid_bodies": {"platform_moving": {"alpha_deg": float(np.degrees(a)) + 6.0,
+                                                   "theta_deg": float(np.degrees(t))}}}
+             for p, a, t in zip(levels, r.alpha_rad, r.theta_rad, strict=True)]
+    case = fea_source.shipped_case("robot_one_group")
+    folder, _ = fea_source.load_cached(case, fea_vs_model.verify_cache())
+    folder.mkdir(parents=True)
+    (folder / fea_source.MARKER).write_text(json.dumps(
+        {"summary": {"case": str(case.path), "converged": True, "steps": steps}}))
+    checks = {c.name: c for c in fea_vs_model.checks()}
+    alpha = checks["fea-vs-model.robot.robot_one_group.3d.alpha"]
+    assert alpha.level == "full"
+    assert alpha.name not in {c.name for c in select(list(checks.values()), "quick")}
+    outcome = run_check(alpha)
+    assert outcome.passed and outcome.value == pytest.approx(6.0, abs=1e-9)
+    assert outcome.details["states"] == 3
+    theta = run_check(checks["fea-vs-model.robot.robot_one_group.3d.theta"])
+    assert theta.value == pytest.approx(0.0, abs=1e-9)
+
+
 @pytest.mark.timeout(300)
 def test_quick_run_end_to_end_in_a_subprocess():
     """The acceptance command: ``pasoro verify --quick --json`` exits 0 with >= 25 checks."""

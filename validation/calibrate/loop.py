@@ -58,3 +58,28 @@ def compare(law_fit: LawFit, params: RobotParameters = DEFAULT_PARAMETERS) -> li
         b = forward_chain(np.array(pressures), fitted).alpha_rad
         rows.append(LoopRow(name, pressures, math.degrees(float(a)), math.degrees(float(b))))
     return rows
+
+
+def robot_fea_alpha(summaries: list[dict]) -> dict[str, float]:
+    """alpha (deg) of ``platform_moving`` at every Fig. 19 load case that a robot run reached:
+    ``summaries`` are ``pasoro fea run`` summary.json dicts; a converged step counts where
+    its group pressures (the largest ``cavity_E{i}_*`` pressure of group i) equal the case's
+    to 1e-6 kPa. A hold case also matches with groups 1 and 2 swapped (the model's alpha is
+    the same under that mirror; ``robot_hold_sweep`` holds group 1)."""
+    from validation.report.fea_source import group_pressures_kpa
+
+    cases = load_cases()
+    out: dict[str, float] = {}
+    for summary in summaries:
+        for step in summary.get("steps", []):
+            body = (step.get("rigid_bodies") or {}).get("platform_moving")
+            if not isinstance(body, dict) or body.get("alpha_deg") is None:
+                continue
+            p = group_pressures_kpa(step)
+            for name, pressures in cases:
+                want = [np.array(pressures)]
+                if name.startswith("hold"):
+                    want.append(np.array([pressures[1], pressures[0], pressures[2]]))
+                if any(np.allclose(p, w, rtol=0.0, atol=1e-6) for w in want):
+                    out[name] = float(body["alpha_deg"])
+    return out

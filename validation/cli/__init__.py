@@ -95,6 +95,22 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _sigterm_interrupts() -> None:
+    """SIGTERM stops a command as Ctrl-C does (KeyboardInterrupt), so a long run writes
+    what it did (an FEA run's summary says "stopped") instead of dying mid-write. Only from
+    the main thread; a command that serves until SIGTERM installs its own handler."""
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        return
+
+    def interrupt(signum: int, frame: object) -> None:
+        raise KeyboardInterrupt
+
+    signal.signal(signal.SIGTERM, interrupt)
+
+
 def run(argv: Sequence[str] | None = None) -> int:
     """Parse ``argv``, run the chosen handler and print its result; return the exit code."""
     parser = build_parser()
@@ -106,6 +122,7 @@ def run(argv: Sequence[str] | None = None) -> int:
     if handler is None:
         (getattr(args, "group_parser", None) or parser).print_help(sys.stderr)
         return 2
+    _sigterm_interrupts()
     try:
         result = handler(args)
     except ValueError as exc:

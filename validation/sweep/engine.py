@@ -24,6 +24,11 @@ from validation.sweep.store import StudyStore
 #: statistical profiler (it samples the task thread's stack every 10 ms).
 WORKER_ENV = {"OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1",
               "MPLBACKEND": "Agg", "DASK_DISTRIBUTED__WORKER__PROFILE__ENABLED": "False"}
+#: Dask's nanny starts workers with this variable set (to hand freed memory back to the
+#: OS). Setting it turns off glibc's adaptive mmap threshold, so every large numpy temporary
+#: of the FEA assembly is a fresh mmap with its page faults: the assembly ran 1.85x slower
+#: on a worker (docs/sweep.md). Local workers start without it.
+NANNY_ENV_DROPPED = ("MALLOC_TRIM_THRESHOLD_",)
 
 
 @dataclass
@@ -57,13 +62,18 @@ def dask_client(workers: int | None = None, scheduler: str | None = None) -> Ite
         finally:
             client.close()
         return
+    import dask
+
     n = workers or max(1, min(2, os.cpu_count() or 1))
     # Nanny-spawned workers inherit os.environ at start; set the thread caps for them only.
     saved = {k: os.environ.get(k) for k in WORKER_ENV}
     os.environ.update(WORKER_ENV)
+    nanny_env = {k: v for k, v in dask.config.get("distributed.nanny.pre-spawn-environ").items()
+                 if k not in NANNY_ENV_DROPPED}
     try:
-        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                               dashboard_address=None, silence_logs=logging.ERROR)
+        with dask.config.set({"distributed.nanny.pre-spawn-environ": nanny_env}):
+            cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                                   dashboard_address=None, silence_logs=logging.ERROR)
     finally:
         for k, v in saved.items():
             if v is None:

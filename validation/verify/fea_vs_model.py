@@ -12,6 +12,11 @@ or a ``pasoro fea run`` ``summary.json`` of a robot case: its converged steps gi
 pressures (group i: the mean of FAE i's cavities ``cavity_Ei_Lj``) and the attitude of the
 rigid body ``platform_moving``, and its ``case`` path names it.
 
+With ``--full`` and no ``--results``, the shipped robot cases ``robot_one_group`` and
+``robot_two_groups`` are solved (about 20-40 min each on 2 cores, docs/robot-fea.md), their
+results kept in ``$XDG_CACHE_HOME/pasoro/verify`` (a second run reads them while the case
+files and package versions are unchanged), and compared the same way.
+
 Each file gives two checks comparing ``alpha`` and ``theta`` with :func:`model.chain.forward`
 at the same pressures (the paper's law, default robot). It reports the largest difference,
 RMSE and the range where the comparison is valid: pressures inside the law's range, and
@@ -24,6 +29,7 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -107,23 +113,61 @@ def _theta(data: dict) -> Measurement:
     return Measurement(m.details["theta_max_abs_diff_deg"], m.valid_range, m.details)
 
 
-def _check(name: str, path: Path | None, quantity: str = "alpha") -> Check:
+#: The shipped robot cases that ``--full`` solves.
+SOLVED_CASES = ("robot_one_group", "robot_two_groups")
+
+
+def verify_cache() -> Path:
+    """``$XDG_CACHE_HOME/pasoro/verify`` (default ``~/.cache/pasoro/verify``)."""
+    import os
+
+    root = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+    return Path(root) / "pasoro" / "verify"
+
+
+def solved_result(name: str, cache_dir: Path | None = None) -> dict:
+    """The shipped robot case ``name`` solved (or read from the cache) as a result object."""
+    from validation.report import fea_source
+
+    case = fea_source.shipped_case(name)
+    if case is None:
+        raise Skip(f"validation/cases/{name}.toml is not shipped")
+    result = fea_source.run_or_load(case, cache_dir or verify_cache())
+    data = from_run_summary(result.summary) if result.summary else None
+    if data is None:
+        raise Skip(f"{name}: no converged robot step ({result.reason or result.status})")
+    return data
+
+
+def _check(name: str, path: Path | None, quantity: str = "alpha",
+           source: Callable[[], dict] | None = None, level: str = "quick") -> Check:
     def measure() -> Measurement:
-        if path is None:
-            raise Skip("no --results DIR given: the robot FEA results are not computed here")
-        data = _load(path)
+        if source is not None:
+            data = source()
+        elif path is None:
+            raise Skip("no --results DIR given (--full also solves the shipped robot "
+                       "cases: the *.3d checks)")
+        else:
+            data = _load(path)
         return compare(data) if quantity == "alpha" else _theta(data)
     what = "bending angle alpha" if quantity == "alpha" else "bending direction theta"
     return Check(f"fea-vs-model.robot.{name}.{quantity}",
                  f"platform {what} of the robot FEA vs model.chain.forward at the same "
                  "pressures (deg; an agreement band, see valid_range and details)", "model",
-                 ALPHA_BAND_DEG if quantity == "alpha" else THETA_BAND_DEG, measure, unit="deg")
+                 ALPHA_BAND_DEG if quantity == "alpha" else THETA_BAND_DEG, measure, unit="deg",
+                 level=level)
 
 
 def checks(results_dir: str | Path | None = None) -> list[Check]:
-    """One check per result file in ``results_dir``; a skipped placeholder without it."""
+    """One check per result file in ``results_dir``; without it a skipped placeholder in
+    ``--quick`` and the solved shipped robot cases in ``--full``."""
     if results_dir is None:
-        return [_check("cases", None)]
+        out = [_check("cases", None)]
+        for name in SOLVED_CASES:
+            def source(name: str = name) -> dict:
+                return solved_result(name)
+            out += [_check(f"{name}.3d", None, q, source, "full") for q in ("alpha", "theta")]
+        return out
     files = sorted(Path(results_dir).rglob("*.json"))
     out = []
     for path in files:
