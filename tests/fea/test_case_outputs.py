@@ -63,8 +63,8 @@ def test_elongation_is_the_area_weighted_mean_axial_displacement_of_top():
 
 
 def test_a_stopped_run_keeps_its_converged_steps(tmp_path):
-    """A callback that interrupts after step 2 (as Ctrl-C would): summary.json, the two VTU
-    files and the PVD series on disk describe exactly the two converged steps."""
+    """A callback that interrupts after step 2 (as Ctrl-C would): summary.json ("stopped"),
+    the two VTU files and the PVD series on disk describe exactly the two converged steps."""
     case = case_from_dict(_example("thick_cylinder", mesh={"size_mm": 2.0},
                                    load={"steps": 5}))
     seen = []
@@ -77,7 +77,8 @@ def test_a_stopped_run_keeps_its_converged_steps(tmp_path):
     with pytest.raises(KeyboardInterrupt):
         run_case(case, tmp_path, on_step=stop_after_two)
     summary = json.loads((tmp_path / "summary.json").read_text())
-    assert summary["status"] == "running" and summary["converged"] is False
+    assert summary["status"] == "stopped" and summary["converged"] is False
+    assert summary["message"] == "interrupted after 2 converged steps"
     rows = summary["steps"]
     assert [r["load_factor"] for r in rows] == pytest.approx([s.load_factor for s in seen])
     assert sorted(p.name for p in tmp_path.glob("step_*.vtu")) == ["step_001.vtu",
