@@ -1,10 +1,10 @@
 """Midside nodes of quadratic tetrahedra on arcs about the FAE axes.
 
 gmsh's straight-sided quadratic elements (``Mesh.SecondOrderLinear``) turn every circle about
-an FAE axis into a polygon: at a 6 mm ring size the cavity's cross-section shrinks by 2.5 %
-and the 3D FAE elongates 4.6 % less than the axisymmetric one (docs/fea-meshes.md). gmsh's
-own curved placement (``SecondOrderLinear = 0``) moves only the nodes on the CAD surfaces, and
-in the 0.5 mm membrane layers that inverts thousands of elements.
+an FAE axis into a polygon: at a 6 mm ring size the FAE's top cavity loses 7.6 % of its
+volume (docs/fea-meshes.md). gmsh's own curved placement (``SecondOrderLinear = 0``) moves
+only the nodes on the CAD surfaces, and in the 0.5 mm membrane layers that inverts thousands
+of elements.
 
 Here every midside node, boundary or interior, moves to the midpoint of its edge in
 cylindrical coordinates about its FAE's axis: ``r``, ``theta`` and ``z`` each the mean of the
@@ -128,4 +128,5 @@ def curved_midside_nodes(
         if not bad.any():
             return out, int(straight.sum())
         straight |= bad
-        out[np.unique(mids[bad])] = xyz[np.unique(mids[bad])]
+        reset = np.unique(mids[bad])
+        out[reset] = xyz[reset]

@@ -554,8 +554,7 @@ def _arc_midside_nodes(frames: list[_Frame]) -> int:
 
     tags, xyz, cells, _ = _quadratic_cells(3)
     axes = np.array([[f.x, f.y] for f in frames])
-    centre = xyz[cells[:, :4]].mean(axis=1)[:, :2]
-    nearest = np.argmin(np.linalg.norm(centre[:, None, :] - axes[None], axis=2), axis=1)
+    nearest = membrane.nearest_axis(xyz[cells[:, :4]].mean(axis=1)[:, :2], axes)
     new, kept = arc_nodes.curved_midside_nodes(cells, xyz, axes, nearest)
     for i in np.flatnonzero(np.any(new != xyz, axis=1)):
         gmsh.model.mesh.setNode(int(tags[i]), new[i].tolist(), [])

@@ -32,6 +32,13 @@ def _flanks(fae: FAEParameters) -> list[tuple[np.ndarray, np.ndarray]]:
     ]
 
 
+def nearest_axis(points_xy: np.ndarray, axes_xy: np.ndarray) -> np.ndarray:
+    """Index ``(n,)`` of the vertical axis (rows of ``axes_xy``, mm) nearest to each point of
+    ``points_xy`` ``(n, 2)``: which FAE of the robot an element belongs to."""
+    dist = np.linalg.norm(np.asarray(points_xy)[:, None, :] - np.asarray(axes_xy)[None], axis=2)
+    return np.argmin(dist, axis=1)
+
+
 def membrane_depths(
     corners: np.ndarray,
     fae: FAEParameters,
@@ -50,8 +57,7 @@ def membrane_depths(
     if x.shape[2] == 3:
         cs = centres or [(0.0, 0.0, 0.0)]
         cen = x.mean(axis=1)
-        dist = np.stack([np.hypot(cen[:, 0] - cx, cen[:, 1] - cy) for cx, cy, _ in cs])
-        which = np.argmin(dist, axis=0)
+        which = nearest_axis(cen[:, :2], np.array([c[:2] for c in cs], dtype=float))
         cx = np.array([c[0] for c in cs])[which][:, None]
         cy = np.array([c[1] for c in cs])[which][:, None]
         phase = np.array([c[2] for c in cs])[which]

@@ -27,9 +27,8 @@ from typing import Any
 #: The shipped cases studied and the quantity compared.
 CASES = {"fae": ("fae_3d", "elongation_mm"), "robot": ("robot_one_group", "alpha_deg")}
 #: One refinement of the shipped ``[part]``: the membranes' ring size halved, the hoop
-#: direction, where the straight-sided elements' polygon error is (the membranes keep their
-#: two elements through the thickness; the bulk's ``size_mm`` is kept, as a 2/3 size made the
-#: robot too big for 24 GB).
+#: direction (the membranes keep their two elements through the thickness; the bulk's
+#: ``size_mm`` is kept, as a 2/3 size made the robot too big for 24 GB).
 REFINE = {"size_mm": 1.0, "ring_size_mm": 1 / 2}
 TOLERANCE = 0.02
 

@@ -69,10 +69,15 @@ class PartSpec(BaseModel):
         return value
 
 
+def pasoro_cache(name: str) -> Path:
+    """``$XDG_CACHE_HOME/pasoro/NAME`` (default ``~/.cache/pasoro/NAME``)."""
+    root = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+    return Path(root) / "pasoro" / name
+
+
 def default_cache_dir() -> Path:
     """``$XDG_CACHE_HOME/pasoro/meshes`` (default ``~/.cache/pasoro/meshes``)."""
-    root = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
-    return Path(root) / "pasoro" / "meshes"
+    return pasoro_cache("meshes")
 
 
 def part_parameters(spec: PartSpec, base_dir: Path) -> RobotGeometryParameters:

@@ -119,10 +119,9 @@ SOLVED_CASES = ("robot_one_group", "robot_two_groups")
 
 def verify_cache() -> Path:
     """``$XDG_CACHE_HOME/pasoro/verify`` (default ``~/.cache/pasoro/verify``)."""
-    import os
+    from validation.parts import pasoro_cache
 
-    root = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
-    return Path(root) / "pasoro" / "verify"
+    return pasoro_cache("verify")
 
 
 def solved_result(name: str, cache_dir: Path | None = None) -> dict:
