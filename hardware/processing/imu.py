@@ -19,6 +19,12 @@ measured accelerometer direction. For rotation about one axis this is exactly th
 discrete complementary filter ``angle = (1-k)(angle + omega dt) + k angle_acc`` whose step
 response error decays as ``(1-k)^n`` and whose steady-state error for a gyro bias ``b``
 is ``b * tau`` (tested against these closed forms).
+
+Start-up: the first accelerometer reading alone would start ``u`` with that sample's noise,
+which then decays only as ``(1-k)^n``: 0.55 of it remains after 0.3 s with tau = 0.5 s. So
+the n-th usable reading after the start gets the weight ``max(k, 1/n)`` instead (a growing
+memory): ``u`` is the mean of the gyro-propagated readings until the filter's own memory,
+``(tau + dt) / dt`` readings, is reached, and its error falls as ``1/sqrt(n)``.
 """
 
 from __future__ import annotations
@@ -186,9 +192,11 @@ class TiltFilter:
         self.mount = tuple(tuple(float(v) for v in row) for row in mount)
         self.accel_gate = accel_gate
         self.u: Vec | None = None
+        self.readings = 0  # usable accelerometer readings since the start (growing memory)
 
     def reset(self) -> None:
         self.u = None
+        self.readings = 0
 
     def update(self, gyro_dps: ArrayLike, accel_ms2: ArrayLike, dt_s: float) -> tuple[float, float]:
         """Advance by ``dt_s`` seconds; return (alpha_rad, theta_rad)."""
@@ -206,9 +214,12 @@ class TiltFilter:
             if measured is None:
                 return math.nan, math.nan
             self.u = measured
+            self.readings = 1
             return tilt_from_gravity(self.u)
         if dt_s > 0 and all(math.isfinite(w) for w in omega):
             self.u = _rotate(self.u, (-omega[0] * dt_s, -omega[1] * dt_s, -omega[2] * dt_s))
         if measured is not None and dt_s > 0:
-            self.u = _slerp(self.u, measured, dt_s / (self.tau + dt_s))
+            self.readings += 1
+            weight = max(dt_s / (self.tau + dt_s), 1.0 / self.readings)
+            self.u = _slerp(self.u, measured, weight)
         return tilt_from_gravity(self.u)

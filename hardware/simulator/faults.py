@@ -12,8 +12,9 @@ Spec (``--faults``): comma-separated items, times in seconds since the simulator
 
 Example: ``corrupt=0.001,drop=0.001,stall=2.0@5s,disconnect@10s,sensor=distance@3s``.
 Every injected fault is written as one JSON line to the log stream and kept in
-``FaultLog.events`` with the device sequence numbers it cost, so a test can check that the
-host lost exactly those frames and nothing else.
+``FaultLog.events`` with the device sequence numbers it cost (and, for a dropped or corrupted
+frame, its message type), so a test can check that the host lost exactly those frames and
+nothing else, and tell a lost FAULT from one the device never sent.
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from hardware.protocol import wire
 from hardware.protocol.framing import FrameError, cobs_decode
 from hardware.simulator.sim_hal import SENSOR_NAMES
 
@@ -129,13 +131,26 @@ def lost_seqs_of(events: list[dict]) -> set[int]:
     return lost
 
 
-def frame_seq(frame: bytes) -> int | None:
-    """Device sequence number of one wire frame (None if it does not decode)."""
+def _frame_body(frame: bytes) -> bytes | None:
+    """The decoded body (header, payload, CRC) of one wire frame, None if it does not decode."""
     try:
-        body = cobs_decode(frame[:-1] if frame.endswith(b"\x00") else frame)
+        return cobs_decode(frame[:-1] if frame.endswith(b"\x00") else frame)
     except FrameError:
         return None
-    return int.from_bytes(body[2:4], "little") if len(body) >= 4 else None
+
+
+def frame_seq(frame: bytes) -> int | None:
+    """Device sequence number of one wire frame (None if it does not decode)."""
+    body = _frame_body(frame)
+    return int.from_bytes(body[2:4], "little") if body is not None and len(body) >= 4 else None
+
+
+def frame_type(frame: bytes) -> str | None:
+    """Message type name (``wire.NAMES``) of one wire frame (None if it does not decode)."""
+    body = _frame_body(frame)
+    if body is None or len(body) < 2:
+        return None
+    return wire.NAMES.get(body[1], f"0x{body[1]:02X}")
 
 
 class LinkFaults:
@@ -149,13 +164,14 @@ class LinkFaults:
     def apply(self, frame: bytes, t_s: float) -> bytes | None:
         """The frame as it goes on the wire: unchanged, corrupted, or None (dropped)."""
         if self.plan.drop and self.rng.random() < self.plan.drop:
-            self.log.log("drop", t_s, seq=frame_seq(frame))
+            self.log.log("drop", t_s, seq=frame_seq(frame), type=frame_type(frame))
             return None
         if self.plan.corrupt and self.rng.random() < self.plan.corrupt:
             data = bytearray(frame)
             # Never touch the delimiter, so exactly this one frame is lost.
             pos = int(self.rng.integers(0, len(data) - 1))
             data[pos] ^= int(self.rng.integers(1, 256))
-            self.log.log("corrupt", t_s, seq=frame_seq(frame), offset=pos)
+            self.log.log("corrupt", t_s, seq=frame_seq(frame), type=frame_type(frame),
+                         offset=pos)
             return bytes(data)
         return frame

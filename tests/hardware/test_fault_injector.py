@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 
 from hardware.protocol.framing import FrameDecoder
-from hardware.protocol.messages import Heartbeat, encode
+from hardware.protocol.messages import Heartbeat, Vent, encode
 from hardware.simulator.faults import FaultLog, LinkFaults, frame_seq, parse_fault_spec
 
 SPEC = "corrupt=0.05,drop=0.05,stall=0.2@1s,disconnect=0.3@2s"
@@ -18,7 +18,8 @@ N_FRAMES = 4000
 
 
 def _frames():
-    return [encode(Heartbeat(), seq & 0xFFFF, 1000 * seq) for seq in range(N_FRAMES)]
+    return [encode(Vent() if seq % 3 == 0 else Heartbeat(), seq & 0xFFFF, 1000 * seq)
+            for seq in range(N_FRAMES)]
 
 
 def _inject(seed: int, spec: str = SPEC):
@@ -61,6 +62,9 @@ def test_decisions_match_the_spec_and_the_log_accounts_for_every_loss():
     received = [f.seq for f in decoder.feed(b"".join(w for w in wire if w is not None))]
     assert set(received) == set(range(N_FRAMES)) - dropped - changed
     assert all(frame_seq(frames[k]) == k for k in (0, 1, N_FRAMES - 1))
+    # each loss names the message type it cost, as the framing encoded it
+    assert {e["seq"]: e["type"] for e in log.events if e["kind"] in ("drop", "corrupt")} == {
+        k: "VENT" if k % 3 == 0 else "HEARTBEAT" for k in dropped | changed}
 
 
 def test_no_fault_spec_passes_every_frame_unchanged():

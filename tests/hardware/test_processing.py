@@ -57,6 +57,8 @@ def test_complementary_filter_step_response_is_geometric():
     f = TiltFilter(time_constant_s=tau)
     f.update((0, 0, 0), accel_for(0.0, 0.0), 0.0)
     k = dt / (tau + dt)
+    for _ in range(50):  # past the start-up's growing memory: 1/n < k from n = 41 on
+        f.update((0, 0, 0), accel_for(0.0, 0.0), dt)
     for n in range(1, 301):
         alpha, theta = f.update((0, 0, 0), accel_for(alpha0, 0.0), dt)
         assert alpha == pytest.approx(alpha0 * (1 - (1 - k) ** n), abs=1e-9)
@@ -73,11 +75,14 @@ def test_complementary_filter_ramp_with_gyro_bias_settles_at_bias_times_tau():
     alpha = math.radians(2.0)
     f.update(rate_dps * axis, accel_for(alpha, theta), 0.0)
     k = dt / (tau + dt)
+    expected = 0.0
     for n in range(1, 2001):  # 4 s >> tau
         alpha += math.radians(rate_dps) * dt
         est, est_theta = f.update((rate_dps + bias_dps) * axis, accel_for(alpha, theta), dt)
-        # e_n = (1-k)(e_(n-1) + b dt), e_0 = 0  ->  e_n = b tau (1 - (1-k)^n)
-        expected = bias_dps * tau * (1 - (1 - k) ** n)
+        # e_n = (1-k_n)(e_(n-1) + b dt), e_0 = 0, with the start-up gain k_n = max(k, 1/(n+1));
+        # once k_n = k: e_n -> b tau
+        k_n = max(k, 1.0 / (n + 1))
+        expected = (1 - k_n) * (expected + bias_dps * dt)
         assert math.degrees(est - alpha) == pytest.approx(expected, rel=1e-6, abs=1e-12)
     assert expected == pytest.approx(bias_dps * tau, rel=1e-5)
     assert est_theta == pytest.approx(theta, abs=1e-9)
@@ -89,6 +94,41 @@ def test_complementary_filter_ramp_with_gyro_bias_settles_at_bias_times_tau():
         alpha += math.radians(rate_dps) * dt
         est, _ = g.update(rate_dps * axis, accel_for(alpha, theta), dt)
     assert est == pytest.approx(alpha, abs=1e-9)
+
+
+def test_filter_starts_with_the_mean_of_its_first_readings():
+    """Start-up: with the gyro silent, the estimate after n <= (tau + dt) / dt readings is
+    their mean angle (growing memory), not the first reading decayed by (1-k)^n; after it the
+    gain is k again."""
+    tau, dt = 0.5, 0.005
+    k = dt / (tau + dt)
+    rng = np.random.default_rng(3)
+    angles = math.radians(0.1) * rng.standard_normal(300)  # signed, in the theta = 0 plane
+
+    def reading(a: float):
+        return accel_for(abs(a), 0.0 if a >= 0 else math.pi)
+
+    f = TiltFilter(time_constant_s=tau)
+    f.update((0, 0, 0), reading(angles[0]), 0.0)
+    signed = angles[0]
+    for n in range(2, angles.size + 1):
+        alpha, theta = f.update((0, 0, 0), reading(angles[n - 1]), dt)
+        estimate = alpha * math.cos(theta)
+        if 1.0 / n >= k:
+            assert estimate == pytest.approx(np.mean(angles[:n]), abs=1e-12)
+        else:
+            signed = (1 - k) * signed + k * angles[n - 1]
+            assert estimate == pytest.approx(signed, abs=1e-12)
+        if 1.0 / n >= k and 1.0 / (n + 1) < k:
+            signed = estimate  # the mean at the end of the start-up
+    # rejected (shock) readings do not count: a fresh filter after one shock is still at n = 2
+    g = TiltFilter(time_constant_s=tau)
+    g.update((0, 0, 0), accel_for(0.0, 0.0), 0.0)
+    g.update((0, 0, 0), (0.0, 0.0, 3 * G), dt)
+    alpha, _ = g.update((0, 0, 0), accel_for(0.002, 0.0), dt)
+    assert alpha == pytest.approx(0.001, abs=1e-12)
+    g.reset()
+    assert g.readings == 0 and g.u is None
 
 
 def test_filter_rejects_shocks_and_corrects_tilted_mount():

@@ -184,17 +184,24 @@ def test_fault_scenario_loses_exactly_the_injected_frames(tmp_path):
     missing = set(range(first, last + 1)) - received
     assert missing == {s for s in injected if first <= s <= last}
     assert summary["faults_injected"]["stall"] == 1
+    # A FAULT frame can be one of the injected losses: its sequence number depends on timing
+    faults_lost = sum(e.get("type") == "FAULT" for e in sim.faults("drop") + sim.faults("corrupt"))
+    assert all(e.get("type") for e in sim.faults("drop") + sim.faults("corrupt"))
+    codes = [msg.code for _, msg in host.messages(m.Fault)]
+    expected = (wire.FAULT_SENSOR_FAILED, wire.FAULT_HEARTBEAT_LOST)
+    assert sum(code not in codes for code in expected) <= faults_lost, (codes, faults_lost)
     # The stall held the heartbeats: the device vented 500 ms after the last one it got.
     lost = [msg for _, msg in host.messages(m.Fault) if msg.code == wire.FAULT_HEARTBEAT_LOST]
-    # Wall-clock run on a shared CPU: allow 20 ms of scheduling delay (the exact 500-501 ms
-    # bound is tested on the virtual clock in test_firmware.py).
-    assert lost and all(500.0 <= f.value <= 520.0 for f in lost)
+    # Wall-clock run on a shared CPU (load 5 delays the simulator's loop by tens of ms): the
+    # vent must not come early; the exact 500-501 ms bound is tested on the virtual clock in
+    # test_firmware.py.
+    assert all(500.0 <= f.value <= 650.0 for f in lost)
     vented_after = [
         s for f, s in host.messages(m.Sample) if s.status_bits & wire.STATUS_HEARTBEAT_LOST
     ]
     assert vented_after and all(s.valve_bits & 0x38 == 0x38 for s in vented_after)
     failed = [msg for _, msg in host.messages(m.Fault) if msg.code == wire.FAULT_SENSOR_FAILED]
-    assert [(f.channel) for f in failed] == [wire.SENSOR_DISTANCE]
+    assert [(f.channel) for f in failed] in ([wire.SENSOR_DISTANCE], [] if faults_lost else None)
     late = [s for _, s in host.messages(m.Sample)][-100:]
     assert all(math.isnan(s.distance_mm) for s in late)
 
