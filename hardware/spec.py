@@ -185,9 +185,17 @@ class SimulateSpec(_Spec):
                                            le=limits.MAX_SLEW_KPA_PER_S,
                                            allow_inf_nan=False)] = limits.SLEW_KPA_PER_S
     response_table: str | None = None
+    #: The blocked-force fixture (``hardware.simulator.fixture``): the plate is fixed where
+    #: these group pressures (kPa) bend it.
+    fixture_base_kpa: tuple[Annotated[float, Field(ge=0.0, allow_inf_nan=False)],
+                            Annotated[float, Field(ge=0.0, allow_inf_nan=False)],
+                            Annotated[float, Field(ge=0.0, allow_inf_nan=False)]] | None = None
     duration_s: PositiveS | None = None
 
     def check(self) -> None:
+        if self.fixture_base_kpa is not None and max(self.fixture_base_kpa) > self.max_kpa:
+            raise ValueError(f"--fixture-base-kpa = {list(self.fixture_base_kpa)} is not "
+                             f"allowed: each 0..--max-kpa ({self.max_kpa:g} kPa)")
         if self.port_file is None and self.tcp is None:
             raise ValueError("--port-file / --tcp = none given is not allowed: give at least "
                              "one")

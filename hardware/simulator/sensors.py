@@ -123,11 +123,16 @@ class ForceSensor:
         self._play_n = min(max(self._play_n, load_n - h), load_n + h)
         return max(self._play_n, 0.0)
 
+    def expected_raw(self, load_n: float) -> float:
+        """Noise-free counts of a steady load (N): the sensor's law, which a calibration with
+        known loads samples."""
+        f = max(float(load_n), 0.0)
+        return self.full_scale * f / (f + self.f_half_n)
+
     def read(self, load_n: float) -> int | None:
         if self.failed:
             return None
-        f = self.effective_load_n(load_n)
-        raw = self.full_scale * f / (f + self.f_half_n)
+        raw = self.expected_raw(self.effective_load_n(load_n))
         raw += self.noise_counts * float(self.rng.standard_normal())
         return int(min(max(round(raw), 0), self.full_scale))
 

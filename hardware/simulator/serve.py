@@ -14,6 +14,7 @@ import sys
 
 from hardware.firmware.config import FirmwareConfig
 from hardware.simulator.faults import parse_fault_spec
+from hardware.simulator.fixture import FixtureResponse
 from hardware.simulator.response import ModelResponse, TableResponse
 from hardware.simulator.server import SimulatorServer
 from hardware.spec import SimulateSpec
@@ -33,10 +34,14 @@ def build_server(spec: SimulateSpec, log_stream=None) -> SimulatorServer:
     )
     response = TableResponse.from_csv(spec.response_table) if spec.response_table \
         else ModelResponse()
+    source = response.source if spec.response_table else "model.chain"
+    if spec.fixture_base_kpa is not None:
+        response = FixtureResponse(response, spec.fixture_base_kpa)
+        source = response.source
     server = SimulatorServer(response, config=config, plan=plan, seed=spec.seed,
                              port_file=spec.port_file, tcp_port=spec.tcp,
                              log_stream=log_stream)
-    server.response_source = response.source if spec.response_table else "model.chain"
+    server.response_source = source
     return server
 
 

@@ -256,3 +256,20 @@ def test_cli_with_a_response_table_and_a_bad_one(tmp_path, capsys):
     assert code == 2
     assert "missing column(s) ['p1_kpa', 'p2_kpa'" in capsys.readouterr().err
     assert not (tmp_path / "p").exists()  # refused before anything was opened
+
+
+@pytest.mark.parametrize(("values", "message"), [
+    (["0", "0", "0.2"], "--fixture-base-kpa = [0.0, 0.0, 0.2] is not allowed: at least one "
+                        "pressure > 0.5 kPa"),
+    (["70", "0", "0"], "--fixture-base-kpa = [70.0, 0.0, 0.0] is not allowed: each "
+                       "0..--max-kpa (60 kPa)"),
+    (["-1", "0", "0"], "--fixture-base-kpa[0] = -1.0 is not allowed"),
+])
+def test_cli_fixture_base_is_checked_before_anything_opens(tmp_path, capsys, values, message):
+    from validation.cli import run
+
+    code = run(["rig", "simulate", "--port-file", str(tmp_path / "p"), "--fixture-base-kpa",
+                *values, "--duration-s", "0.2"])
+    assert code == 2
+    assert message in capsys.readouterr().err
+    assert not (tmp_path / "p").exists()

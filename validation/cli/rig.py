@@ -148,6 +148,10 @@ def _register_device(group, common) -> None:
     p.add_argument("--response-table", metavar="CSV",
                    help="platform response table (p0_kpa,p1_kpa,p2_kpa,alpha_deg,theta_deg,"
                         "length_mm[,f0_n,f1_n,f2_n]); default: the paper's model")
+    p.add_argument("--fixture-base-kpa", type=float, nargs=3, metavar=("P1", "P2", "P3"),
+                   help="the blocked-force fixture (Figs. 21-24): the plate is fixed where "
+                        "these group pressures (kPa) bend it; the force sensors then read "
+                        "eq. (20)'s force of each increment")
     p.add_argument("--duration-s", type=float,
                    help="stop after this many seconds (default: serve until SIGINT/SIGTERM)")
     p.set_defaults(handler=simulate_handler)

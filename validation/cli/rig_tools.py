@@ -23,6 +23,7 @@ FLAGS = {
     "force_degree": "--force-degree", "out": "--out", "tcp": "--tcp", "faults": "--faults",
     "seed": "--seed", "rate_hz": "--rate-hz", "max_kpa": "--max-kpa",
     "slew_kpa_per_s": "--slew-kpa-per-s", "response_table": "--response-table",
+    "fixture_base_kpa": "--fixture-base-kpa",
     "duration_s": "--duration-s", "round_trips": "--round-trips", "run": "--run",
     "db": "--db",
 }

@@ -56,6 +56,9 @@ def location(loc: tuple[Any, ...], aliases: Mapping[str, str] | None = None,
             text += ("." if text else "") + str(part)
     if aliases and text in aliases:
         return aliases[text]
+    head = text.split("[", 1)[0]
+    if aliases and head in aliases:  # one value of a flag that takes several
+        return aliases[head] + text[len(head):]
     return text or "(input)"
 
 

@@ -385,10 +385,9 @@ def build_report(opts: ReportOptions, progress: Progress | None = None) -> Repor
 
         try:
             rig_runs, table = rig_source.simulated_runs(out / "cache" / "simulated-rig",
-                                                        DEFAULT_PARAMETERS, progress)
+                                                        DEFAULT_PARAMETERS, progress, fea=fea)
             rig = {"description": "No --rig-db: a short protocol ran on the simulator "
-                   f"(hardware.simulator over a pty); response table: {table}, i.e. the model "
-                   "under the paper's law (no robot FEA result to make it from). Labelled "
+                   f"(hardware.simulator over a pty); response table: {table}. Labelled "
                    "'simulated rig', it is not an experiment.",
                    "runs": [r.as_dict() for r in rig_runs]}
         except (RuntimeError, ValueError, OSError) as exc:

@@ -331,7 +331,8 @@ def _elongation_how(source: str) -> str:
     return f"elongation_mm of the case output ({source or 'source not stated'})"
 
 
-def _rigid(step: dict, name: str = "platform_moving") -> dict | None:
+def rigid_body_entry(step: dict, name: str = "platform_moving") -> dict | None:
+    """Rigid body ``name``'s entry (pose, reaction) in one step of a summary, or None."""
     for key in ("rigid_bodies", "rigid", "bodies"):
         bodies = step.get(key)
         if isinstance(bodies, dict) and isinstance(bodies.get(name), dict):
@@ -359,7 +360,7 @@ def robot_attitudes(result: FeaResult) -> dict[str, np.ndarray]:
     """Per step: group pressures (kPa), platform alpha and theta (deg) of ``platform_moving``."""
     rows = []
     for s in result.summary.get("steps", []):
-        body = _rigid(s)
+        body = rigid_body_entry(s)
         if body is None:
             raise ValueError("the steps carry no pose of rigid body 'platform_moving'")
         alpha = body.get("alpha_deg")
@@ -378,7 +379,7 @@ def robot_reactions(result: FeaResult) -> dict[str, np.ndarray]:
     """Per step: group pressures (kPa) and the platform's normal reaction force F1 (N)."""
     rows = []
     for s in result.summary.get("steps", []):
-        body = _rigid(s)
+        body = rigid_body_entry(s)
         if body is None:
             raise ValueError("the steps carry no reaction of rigid body 'platform_moving'")
         force = body.get("reaction_force_n", body.get("force_n"))

@@ -7,8 +7,9 @@ protocol and its parameters name what was swept.
 
 Without a database the report runs a short protocol on the simulator
 (``python -m hardware.simulator`` in its own process over a pty, the host in this one), with
-a response table made from the model (:func:`write_model_table`), and labels that data
-"simulated rig", never "experiment".
+a response table made from the robot FEA where a result exists
+(``validation.report.fea_table``), else from the model (:func:`write_model_table`), and
+labels that data "simulated rig", never "experiment".
 """
 
 from __future__ import annotations
@@ -35,6 +36,16 @@ SIMULATED_PLANS: tuple[tuple[str, dict[str, Any]], ...] = (
     ("hold-sweep", {"max_kpa": 40.0, "step_kpa": 10.0, "dwell_s": 0.8, "groups": (1, 2),
                     "hold_kpa": (10.0, 20.0, 30.0)}),
 )
+
+#: The simulated blocked-force runs (Figs. 21-24): the fixture angles (deg); the plate is
+#: fixed where group 1 alone bends it that far, then increments of up to FIXTURE_INCREMENT_KPA
+#: in 5 kPa steps on groups 1, 1+2 and 1+2+3 (the paper's series).
+SIMULATED_FIXTURE_DEG = (15.0, 30.0)
+FIXTURE_INCREMENT_KPA = 25.0
+FIXTURE_PLAN: dict[str, Any] = {"step_kpa": 5.0, "dwell_s": 0.4, "fixture_s": 1.0,
+                                "base_group": 1, "group_sets": ((1,), (1, 2), (1, 2, 3))}
+#: The known loads (N) of the simulated force sensors' calibration: 0 to this, 11 loads.
+CALIBRATION_MAX_N = 20.0
 
 #: The note of the runs the report makes on the simulator.
 SIMULATED_NOTE = "pasoro report: simulated rig"
@@ -170,14 +181,18 @@ def write_model_table(path: Path, params: Any, step_kpa: float = 5.0,
 
 
 @contextlib.contextmanager
-def _simulator(table: Path, work: Path, seed: int) -> Iterator[Path]:
+def _simulator(table: Path, work: Path, seed: int,
+               fixture_base_kpa: list[float] | None = None) -> Iterator[Path]:
     """``python -m hardware.simulator.serve`` in its own process; yields the port file."""
     port_file = work / "port.txt"
     port_file.unlink(missing_ok=True)
-    log = open(work / "simulator-stderr.log", "w")  # noqa: SIM115 - closed below
+    log = open(work / "simulator-stderr.log", "a")  # noqa: SIM115 - closed below
+    spec = {"port_file": str(port_file), "seed": seed, "response_table": str(table)}
+    if fixture_base_kpa is not None:
+        spec["fixture_base_kpa"] = fixture_base_kpa
     proc = subprocess.Popen(
         [sys.executable, "-m", "hardware.simulator.serve",  # a hardware.spec.SimulateSpec
-         json.dumps({"port_file": str(port_file), "seed": seed, "response_table": str(table)})],
+         json.dumps(spec)],
         stdout=subprocess.DEVNULL, stderr=log, env={**os.environ, "PYTHONUNBUFFERED": "1"})
     try:
         deadline = time.monotonic() + 60.0
@@ -200,18 +215,32 @@ def _simulator(table: Path, work: Path, seed: int) -> Iterator[Path]:
 
 
 def simulated_runs(work: Path, params: Any, progress: Callable | None = None,
-                   seed: int = 1) -> tuple[list[RigRun], str]:
+                   seed: int = 1, fea: dict | None = None) -> tuple[list[RigRun], str]:
     """Run :data:`SIMULATED_PLANS` on the simulator; cached in ``work`` by the table's hash.
 
-    Returns the runs and the response table's provenance.
+    The response table comes from the robot FEA results in ``fea`` where one is available
+    (``validation.report.fea_table``; only the protocols its rows cover run, cut to the
+    covered range), else from the model under ``params``' law. Returns the runs and the
+    table's provenance, with the protocols left out.
     """
     from hardware.plans.plans import PlanParameters
     from hardware.plans.runner import run_protocol
+    from validation.report import fea_table
 
     work.mkdir(parents=True, exist_ok=True)
     table = work / "response_table.csv"
-    provenance = write_model_table(table, params)
-    key = hashlib.sha256(table.read_bytes() + repr(SIMULATED_PLANS).encode()
+    rows = fea_table.fea_table(fea or {})
+    plans: list[tuple[str, dict]] = list(SIMULATED_PLANS)
+    if rows is not None:
+        provenance = fea_table.write_fea_table(table, rows)
+        plans, left = fea_table.covered_plans(rows, SIMULATED_PLANS)
+        if left:
+            provenance += "; not covered by the FEA: " + "; ".join(left)
+    else:
+        provenance = write_model_table(table, params) + ", i.e. the model under the " \
+            "paper's law (no robot FEA result to make it from)"
+    key = hashlib.sha256(table.read_bytes() + repr((plans, FIXTURE_PLAN, SIMULATED_FIXTURE_DEG,
+                                                    FIXTURE_INCREMENT_KPA)).encode()
                          + str(seed).encode()).hexdigest()[:16]
     db_path = work / f"runs-{key}.db"
     done = work / f"runs-{key}.done"
@@ -219,13 +248,66 @@ def simulated_runs(work: Path, params: Any, progress: Callable | None = None,
         return read_runs(db_path, source="simulated_rig"), provenance
     for stale in work.glob("runs-*.db*"):
         stale.unlink()
-    with _simulator(table, work, seed) as port_file:
-        for k, (protocol, plan) in enumerate(SIMULATED_PLANS):
-            if progress is not None:
-                progress("simulated rig", k, len(SIMULATED_PLANS), protocol)
-            run_protocol(protocol, None, db_path, PlanParameters(**plan), port_file=port_file,
-                         note=SIMULATED_NOTE, progress=False, rate_hz=100)
+    fixtures, left = fixture_bases(table, rows)
+    if left:
+        provenance += "; blocked force: " + "; ".join(left)
+    total = len(plans) + len(fixtures)
+    if plans:
+        with _simulator(table, work, seed) as port_file:
+            for k, (protocol, plan) in enumerate(plans):
+                if progress is not None:
+                    progress("simulated rig", k, total, protocol)
+                run_protocol(protocol, None, db_path, PlanParameters(**plan),
+                             port_file=port_file, note=SIMULATED_NOTE, progress=False,
+                             rate_hz=100)
+    calibration = simulated_force_calibration()
+    for k, (alpha, base_kpa) in enumerate(fixtures, start=len(plans)):
+        if progress is not None:
+            progress("simulated rig", k, total, f"blocked force at {alpha:g} deg")
+        plan = {**FIXTURE_PLAN, "base_kpa": base_kpa,
+                "max_kpa": base_kpa + FIXTURE_INCREMENT_KPA}
+        with _simulator(table, work, seed, [base_kpa, 0.0, 0.0]) as port_file:
+            run_protocol("blocked-force", None, db_path, PlanParameters(**plan),
+                         port_file=port_file, note=SIMULATED_NOTE, progress=False,
+                         rate_hz=100, calibration=calibration)
     if progress is not None:
-        progress("simulated rig", len(SIMULATED_PLANS), len(SIMULATED_PLANS), "done")
+        progress("simulated rig", total, total, "done")
     done.write_text(provenance)
-    return read_runs(db_path, source="simulated_rig"), provenance
+    return (read_runs(db_path, source="simulated_rig") if db_path.is_file() else []), provenance
+
+
+def fixture_bases(table: Path, rows: Any = None) -> tuple[list[tuple[float, float]], list[str]]:
+    """(fixture alpha deg, group 1 pressure kPa that bends the free platform that far) per
+    :data:`SIMULATED_FIXTURE_DEG`, read off the response table's group-1 bend (within the
+    FEA's one-group range when ``rows`` come from the FEA), and a reason per angle left out."""
+    from hardware.simulator.response import TableResponse
+    from validation.report import fea_table
+
+    response = TableResponse.from_csv(table)
+    top = 40.0
+    if rows is not None:
+        p = rows.pressures_kpa
+        one = (p[:, 1] <= fea_table.SAME_KPA) & (p[:, 2] <= fea_table.SAME_KPA)
+        top = float(p[one, 0].max()) if one.any() else 0.0
+    grid = np.linspace(0.0, top, 401)
+    alpha = np.degrees([response.evaluate((x, 0.0, 0.0)).alpha_rad for x in grid])
+    out, left = [], []
+    for a in SIMULATED_FIXTURE_DEG:
+        if top <= 0.0 or alpha.max() < a or np.any(np.diff(alpha) <= 0):
+            left.append(f"no group-1 bend to {a:g} deg in the table (to {top:g} kPa)")
+            continue
+        out.append((a, round(float(np.interp(a, alpha, grid)), 3)))
+    return out, left
+
+
+def simulated_force_calibration():
+    """The simulated force sensors' calibration: a cubic fit of 11 known loads (0 to
+    :data:`CALIBRATION_MAX_N` N) on their law, as an operator calibrates with weights."""
+    from hardware.processing.calibration import RigCalibration
+    from hardware.processing.force import fit_force_calibration
+    from hardware.simulator.sensors import ForceSensor
+
+    sensor = ForceSensor(np.random.default_rng(0))
+    loads = np.linspace(0.0, CALIBRATION_MAX_N, 11)
+    fit = fit_force_calibration([sensor.expected_raw(f) for f in loads], loads, degree=3)
+    return RigCalibration(force=(fit, fit, fit))
