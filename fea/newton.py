@@ -378,9 +378,11 @@ class NewtonSolver:
     ) -> tuple[np.ndarray | None, Evaluation | None, str]:
         """Backtracking on the merit; returns (x, evaluation, failure reason).
 
-        The full step is also accepted when the merit grew but the directional derivative
-        along the step, dx . R, shrank to half (``slope`` at the start): a stiff part's
-        linearised rotation raises the residual norm a lot while the step is good.
+        A trial (the full step or a halved one) is also accepted when the merit grew but the
+        directional derivative along the step, dx . R, shrank to half (``slope`` at the
+        start): a stiff part's linearised rotation raises the residual norm a lot while the
+        step is good, and an inflating membrane's energy along dx is stationary long before
+        its residual norm falls (docs/fea.md, Solver notes: 38 -> 26 iterations on fau_3d).
         """
         free = self.system.free_dofs
         alpha = 1.0
@@ -391,8 +393,8 @@ class NewtonSolver:
             ev = self._evaluate(trial, t, tangent=tangent and k == 0)
             if ev.min_det_f > 0 and np.isfinite(ev.residual).all():
                 m, _ = self._norms(ev, trial, t)
-                if k == 0 and (m < merit or merit == 0.0 or abs(
-                        dx[free] @ ev.residual[free]) <= 0.5 * abs(slope)):
+                if m < merit or merit == 0.0 or abs(
+                        dx[free] @ ev.residual[free]) <= 0.5 * abs(slope):
                     return trial, ev, ""
                 if best is None or m < best[0]:
                     best = (m, trial, ev)
