@@ -26,6 +26,7 @@ from fea.linear_solver import (
     is_symmetric,
     reused_factor_solve,
 )
+from fea.load_path import scale as path_scale
 from fea.problem import Problem, Rotation, Solution, StepResult
 from fea.rigid import make_system
 from fea.stabilization import (
@@ -417,15 +418,19 @@ class NewtonSolver:
         )
 
     # -- physical admissibility -----------------------------------------------------------
-    def _unphysical(self, out: StepOutcome, volumes_before: dict[str, float]) -> str:
+    def _unphysical(self, out: StepOutcome, volumes_before: dict[str, float],
+                    t_before: float, t_new: float) -> str:
         """Why a converged state is not physical ("" if it is).
 
         J = det F must lie in ``job.det_f_range`` at every quadrature point; and, under
-        pressure loads alone (no prescribed motion), the pressure work of the step on the
-        cavities ``sum_b p_b (V_b - V_b,before)`` must not be negative: a cavity does not
-        shrink under its own inflating pressure on a stable path. A cavity is a loaded
-        boundary that encloses a positive volume when undeformed (an outer face pulled by a
-        negative pressure is not one).
+        pressure loads alone (no prescribed motion), the second-order work of the step on
+        the cavities ``sum_b (p_b - p_b,before) (V_b - V_b,before)`` must not be negative:
+        on a stable path a cavity does not shrink while its own pressure rises, nor grow
+        while it falls. The increments, not the pressures, weigh the volume changes: in a
+        staged load a held cavity is squeezed by its neighbours, and a deflated one shrinks
+        (for a proportional load the two are the same test). A cavity is a loaded boundary
+        that encloses a positive volume when undeformed (an outer face pulled by a negative
+        pressure is not one).
         """
         ev = out.evaluation
         lo, hi = self.job.det_f_range
@@ -435,10 +440,13 @@ class NewtonSolver:
         loads = [ld for ld in self.problem.loads if self._volumes0[ld.boundary] > 0.0]
         if ev is None or not loads or self._prescribed_motion():
             return ""
-        work = sum(ld.pressure_mpa * (ev.volumes[ld.boundary] - volumes_before[ld.boundary])
+        dp = {ld.boundary: ld.pressure_mpa * (path_scale(ld.path, t_new)
+                                                 - path_scale(ld.path, t_before))
+              for ld in loads}
+        work = sum(dp[ld.boundary] * (ev.volumes[ld.boundary] - volumes_before[ld.boundary])
                    for ld in loads)
-        scale = sum(abs(ld.pressure_mpa) * volumes_before[ld.boundary] for ld in loads)
-        if work < -1e-9 * scale:
+        size = sum(abs(dp[ld.boundary]) * volumes_before[ld.boundary] for ld in loads)
+        if work < -1e-9 * size:
             change = ", ".join(
                 f"{ld.boundary!r} {volumes_before[ld.boundary]:.6g} -> "
                 f"{ev.volumes[ld.boundary]:.6g} mm^3" for ld in loads)
@@ -492,7 +500,7 @@ class NewtonSolver:
                         stabilizing = out.converged
                 total_iterations += out.iterations
                 if out.converged:
-                    reason = self._unphysical(out, volumes)
+                    reason = self._unphysical(out, volumes, t, t_new)
                     if reason:
                         out.converged, out.reason = False, reason
                         unphysical = unphysical or reason

@@ -156,3 +156,21 @@ def test_shipped_fit_example_recovers_its_synthetic_law(capsys):
     fitted = nominal_stress("uniaxial", lam, result["c10_mpa"], result["c20_mpa"],
                             result["c30_mpa"])
     assert np.abs(fitted / exact - 1.0).max() < 0.01
+
+
+def test_a_staged_deflation_is_physical_and_matches_the_direct_load():
+    """Inflate to 6 kPa, then deflate to 3 kPa (two stages): the cavity shrinks while its
+    pressure falls, which the admissibility test must accept (the second-order work
+    dp dV > 0); the end state is the one 3 kPa gives directly (hyperelastic: path
+    independent)."""
+    region = ring_region(5.0, 10.0, 2, 4, "plane_strain")
+    material = {"*": YeohMaterial(0.011, 0.0002)}
+    fixed = [Fixed("x0", (0,)), Fixed("y0", (1,))]
+    staged = Problem(region, material, fixed,
+                     [Pressure("inner", 0.006, path=((0.0, 0.0), (0.5, 1.0), (1.0, 0.5)))])
+    sol = solve(staged, Job(steps=4))
+    assert sol.converged, sol.message
+    volumes = [st.cavity_volumes_mm3["inner"] for st in sol.steps]
+    assert volumes[-1] < max(volumes)  # it did deflate
+    direct = solve(Problem(region, material, fixed, [Pressure("inner", 0.003)]), Job(steps=2))
+    assert sol.steps[-1].u == pytest.approx(direct.steps[-1].u, abs=1e-8)

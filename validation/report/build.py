@@ -249,8 +249,7 @@ def bending_quantities(fea: dict, law_fea: Any, rig_runs: list, quick: bool) -> 
     qh.notes.append(paper.HOLD_NOTE)
     for run in rig_runs:
         for series, (x, alpha, theta) in rig_source.bending_points(run).items():
-            label = f"{'simulated rig' if run.source == 'simulated_rig' else 'rig'} run " \
-                    f"{run.run_id}, {series}"
+            label = f"{_run_name(run)}, {series}"
             prov = f"{run.database} run {run.run_id} ({run.protocol}), point_done means"
             target = qh if "held" in series else qa
             target.add(Curve(run.source, label, x, alpha, prov, series=series, kind="points"))
@@ -260,6 +259,11 @@ def bending_quantities(fea: dict, law_fea: Any, rig_runs: list, quick: bool) -> 
                     qt.add(Curve(run.source, label, x[keep], theta[keep], prov, series=series,
                                  kind="points"))
     return [qa, qt, qh]
+
+
+def _run_name(run: Any) -> str:
+    """``rig run N`` or ``simulated rig run N``: a simulated run never reads as experiment."""
+    return f"{'simulated rig' if run.source == 'simulated_rig' else 'rig'} run {run.run_id}"
 
 
 def force_quantities(fea: dict, law_fea: Any, rig_runs: list) -> list[Quantity]:
@@ -316,7 +320,7 @@ def force_quantities(fea: dict, law_fea: Any, rig_runs: list) -> list[Quantity]:
             for series, (fix_alpha, inc, force) in rig_source.blocked_force_points(run).items():
                 if abs(fix_alpha - alpha) > 5.0:
                     continue
-                q.add(Curve(run.source, f"rig run {run.run_id}, {series}", inc, force,
+                q.add(Curve(run.source, f"{_run_name(run)}, {series}", inc, force,
                             f"{run.database} run {run.run_id} (blocked-force), sum of the three "
                             f"force sensors; fixture at {fix_alpha:.1f} deg", series=series,
                             kind="points"))

@@ -249,8 +249,16 @@ def simulated_runs(work: Path, params: Any, progress: Callable | None = None,
     for stale in work.glob("runs-*.db*"):
         stale.unlink()
     fixtures, left = fixture_bases(table, rows)
+    calibration = simulated_force_calibration()
+    fit = calibration.force[0]
+    provenance += (
+        "; blocked force: the plate fixed where group 1 bends it to "
+        + ", ".join(f"{a:g} deg ({p:g} kPa)" for a, p in fixtures)
+        + f", forces of eq. (20) through the simulated thin-film sensors and their cubic "
+        f"calibration on 11 known loads to {CALIBRATION_MAX_N:g} N (RMS {fit.rmse_n:.2f} N)"
+        if fixtures else "; blocked force: not run")
     if left:
-        provenance += "; blocked force: " + "; ".join(left)
+        provenance += "; " + "; ".join(left)
     total = len(plans) + len(fixtures)
     if plans:
         with _simulator(table, work, seed) as port_file:
@@ -260,7 +268,6 @@ def simulated_runs(work: Path, params: Any, progress: Callable | None = None,
                 run_protocol(protocol, None, db_path, PlanParameters(**plan),
                              port_file=port_file, note=SIMULATED_NOTE, progress=False,
                              rate_hz=100)
-    calibration = simulated_force_calibration()
     for k, (alpha, base_kpa) in enumerate(fixtures, start=len(plans)):
         if progress is not None:
             progress("simulated rig", k, total, f"blocked force at {alpha:g} deg")
