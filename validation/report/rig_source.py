@@ -244,21 +244,13 @@ def simulated_runs(work: Path, params: Any, progress: Callable | None = None,
                          + str(seed).encode()).hexdigest()[:16]
     db_path = work / f"runs-{key}.db"
     done = work / f"runs-{key}.done"
-    if done.is_file() and db_path.is_file():
-        return read_runs(db_path, source="simulated_rig"), provenance
+    if done.is_file() and db_path.is_file():  # the marker holds the whole provenance
+        return read_runs(db_path, source="simulated_rig"), done.read_text()
     for stale in work.glob("runs-*.db*"):
         stale.unlink()
     fixtures, left = fixture_bases(table, rows)
     calibration = simulated_force_calibration()
-    fit = calibration.force[0]
-    provenance += (
-        "; blocked force: the plate fixed where group 1 bends it to "
-        + ", ".join(f"{a:g} deg ({p:g} kPa)" for a, p in fixtures)
-        + f", forces of eq. (20) through the simulated thin-film sensors and their cubic "
-        f"calibration on 11 known loads to {CALIBRATION_MAX_N:g} N (RMS {fit.rmse_n:.2f} N)"
-        if fixtures else "; blocked force: not run")
-    if left:
-        provenance += "; " + "; ".join(left)
+    provenance += _fixture_provenance(fixtures, calibration) + "".join(f"; {w}" for w in left)
     total = len(plans) + len(fixtures)
     if plans:
         with _simulator(table, work, seed) as port_file:
@@ -281,6 +273,16 @@ def simulated_runs(work: Path, params: Any, progress: Callable | None = None,
         progress("simulated rig", total, total, "done")
     done.write_text(provenance)
     return (read_runs(db_path, source="simulated_rig") if db_path.is_file() else []), provenance
+
+
+def _fixture_provenance(fixtures: list[tuple[float, float]], calibration: Any) -> str:
+    if not fixtures:
+        return "; blocked force: not run"
+    return ("; blocked force: the plate fixed where group 1 bends it to "
+            + ", ".join(f"{a:g} deg ({p:g} kPa)" for a, p in fixtures)
+            + ", forces of eq. (20) through the simulated thin-film sensors and their cubic "
+            f"calibration on 11 known loads to {CALIBRATION_MAX_N:g} N "
+            f"(RMS {calibration.force[0].rmse_n:.2f} N)")
 
 
 def fixture_bases(table: Path, rows: Any = None) -> tuple[list[tuple[float, float]], list[str]]:
