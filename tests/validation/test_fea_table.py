@@ -80,14 +80,19 @@ def test_simulated_rig_answers_with_the_fea_not_the_model(tmp_path):
     assert "robot FEA (robot_one_group)" in provenance and "double-sweep" in provenance
     assert [r.protocol for r in runs] == ["single-sweep", "blocked-force", "blocked-force"]
     assert all(r.source == "simulated_rig" for r in runs)
+    from hardware.simulator.response import TableResponse
+
+    table = TableResponse.from_csv(tmp_path / "response_table.csv")
     x, alpha, _ = rig_source.bending_points(runs[0])["one group"]
     for p, a in zip(x, alpha, strict=True):
         if p < 0.5:  # the measured mean of a 0 kPa point; the IMU is not calibrated here
             assert abs(a) < 0.5
             continue
+        # the plant at the recorded pressure (the last row's answer beyond 30 kPa)
+        plant = math.degrees(table.evaluate((p, 0.0, 0.0)).alpha_rad)
         model = math.degrees(float(forward_chain(np.array([p, 0, 0]), DEFAULT_PARAMETERS)
                                    .alpha_rad))
-        assert a == pytest.approx(0.75 * model, abs=0.3), (p, a, model)
+        assert a == pytest.approx(plant, abs=0.3), (p, a, plant)
         assert abs(a - model) > 3.0
 
     # the blocked force at the table's fixtures: F1 = sum dP_i (pi D^2/4) cos(alpha), eq. (20)

@@ -34,11 +34,23 @@ ALPHA_TOLERANCE_DEG = 2.0
 START_TIMEOUT_S = 30.0
 
 
+#: The blocked-force check's fixture: group 1's base (kPa) and its increments' top (kPa).
+FIXTURE_BASE_KPA = 7.4
+FIXTURE_TOP_KPA = 25.0
+#: The simulated sensors' cubic calibration is off by up to 0.7 N above 5 N (1.0 N near
+#: 1 N), plus 0.1 N of sensor play and the platform's lag inside the settled window.
+FORCE_TOLERANCE_N = 1.5
+
+
 @contextlib.contextmanager
-def _simulator(directory: Path, seed: int) -> Iterator[Path]:
+def _simulator(directory: Path, seed: int, fixture_base_kpa: list[float] | None = None
+               ) -> Iterator[Path]:
     port_file = directory / "port.txt"
     log = open(directory / "sim-stderr.log", "w")  # noqa: SIM115 (closed below)
-    spec = json.dumps({"port_file": str(port_file), "seed": seed})  # a hardware.spec.SimulateSpec
+    spec = {"port_file": str(port_file), "seed": seed}  # a hardware.spec.SimulateSpec
+    if fixture_base_kpa is not None:
+        spec["fixture_base_kpa"] = fixture_base_kpa
+    spec = json.dumps(spec)
     proc = subprocess.Popen([sys.executable, "-m", "hardware.simulator.serve", spec],
                             stdout=subprocess.DEVNULL, stderr=log,
                             env=dict(os.environ, PYTHONUNBUFFERED="1"))
@@ -114,6 +126,55 @@ def attitude_check() -> Check:
                  ALPHA_TOLERANCE_DEG, measure, unit="deg")
 
 
+@cache
+def fixture_run(seed: int = 7) -> dict:
+    """The ``blocked-force`` protocol (increments on group 1 only) on the simulated fixture,
+    with the simulated force sensors calibrated on known loads; the runner's summary."""
+    from hardware.plans import PlanParameters
+    from hardware.plans.runner import run_protocol
+    from validation.report.rig_source import simulated_force_calibration
+
+    params = PlanParameters(max_kpa=FIXTURE_BASE_KPA + FIXTURE_TOP_KPA, step_kpa=5.0,
+                            dwell_s=0.6, base_kpa=FIXTURE_BASE_KPA, base_group=1,
+                            group_sets=((1,),), fixture_s=1.0)
+    with tempfile.TemporaryDirectory(prefix="pasoro-verify-fixture-") as tmp:
+        directory = Path(tmp)
+        with _simulator(directory, seed, [FIXTURE_BASE_KPA, 0.0, 0.0]) as port_file:
+            result = run_protocol("blocked-force", None, directory / "run.db", params,
+                                  port_file=port_file, progress=False, note="pasoro verify",
+                                  calibration=simulated_force_calibration())
+    if result.get("exit_status") != "success":
+        raise RuntimeError(f"the simulated run failed: {result.get('detail')}")
+    return result
+
+
+def blocked_force_check() -> Check:
+    def measure() -> Measurement:
+        from hardware.simulator.response import ModelResponse
+        from model.parameters import DEFAULT_PARAMETERS
+        from model.statics import normal_force_per_pressure
+
+        run = fixture_run()
+        alpha = ModelResponse().evaluate((FIXTURE_BASE_KPA, 0.0, 0.0)).alpha_rad
+        per_mpa = float(normal_force_per_pressure(alpha, DEFAULT_PARAMETERS.fae_diameter_mm))
+        deviations = []
+        for point in run["points"]:
+            if not str(point.get("label", "")).startswith("groups 1 +"):
+                continue
+            dp_mpa = (point["targets_kpa"][0] - FIXTURE_BASE_KPA) / 1000.0
+            total = sum(point.get(f"force{k}_n") or 0.0 for k in (1, 2, 3))
+            deviations.append(total - dp_mpa * per_mpa)
+        if not deviations:
+            raise RuntimeError("the run recorded no increment point")
+        return Measurement(max(abs(d) for d in deviations),
+                           f"dP 5-{FIXTURE_TOP_KPA:g} kPa at alpha {math.degrees(alpha):.1f} deg",
+                           {"points": len(deviations), "deviations_n": deviations})
+    return Check("rig.fixture.force",
+                 "simulated blocked-force fixture (Figs. 21-24): the recorded sum of the three "
+                 "calibrated force sensors vs eq. (20)'s F1 = dP (pi D^2/4) cos(alpha), N",
+                 "closed form", FORCE_TOLERANCE_N, measure, unit="N")
+
+
 def checks() -> list[Check]:
     """This group's catalogue."""
-    return [pressures_check(), attitude_check()]
+    return [pressures_check(), attitude_check(), blocked_force_check()]
