@@ -386,11 +386,22 @@ class NewtonSolver:
         its residual norm falls (docs/fea.md, Solver notes: 38 -> 26 iterations on fau_3d).
         """
         free = self.system.free_dofs
+        base = x
+        if self.con.size and np.any(dx[self.con]):
+            # a prescribed increment is applied whole, only the free part is backtracked: a
+            # scaled one would leave the constraint unmet and start the next iteration over
+            jump = np.zeros_like(dx)
+            jump[self.con] = dx[self.con]
+            base, dx = x + jump, dx - jump
+            ev0 = self._evaluate(base, t, tangent=False)
+            ok = ev0.min_det_f > 0 and np.isfinite(ev0.residual).all()
+            merit = self._norms(ev0, base, t)[0] if ok else np.inf
+            slope = float(dx[free] @ ev0.residual[free]) if ok else slope
         alpha = 1.0
         best: tuple[float, np.ndarray, Evaluation] | None = None
         inverted = None
         for k in range(LINE_SEARCH_CUTS + 1):
-            trial = x + alpha * dx
+            trial = base + alpha * dx
             ev = self._evaluate(trial, t, tangent=tangent and k == 0)
             if ev.min_det_f > 0 and np.isfinite(ev.residual).all():
                 m, _ = self._norms(ev, trial, t)

@@ -102,3 +102,29 @@ def test_symmetric_solver_layout_gives_the_full_layout_answer():
     assert out["pardiso"].newton_iterations_total == out["superlu"].newton_iterations_total
     state = out["pardiso"].steps[-1].extra["rigid_bodies"]["top"]
     assert np.linalg.norm(state.force_n) < 1e-9 and np.linalg.norm(state.moment_nmm) < 1e-9
+
+
+def test_pose_with_a_stiff_embedded_wire_applies_the_motion_whole():
+    """A 10 degree pose of the top face with a steel helix embedded (E = 2e5 MPa in
+    silicone): the full step's linearised rotation of the wire raises the residual from ~0,
+    so a line search that scaled the prescribed increment applied 1/64 of it per iteration
+    and stalled. It equals the same rotation as a Dirichlet constraint."""
+    from fea.embedded import Reinforcement
+    from tests.fea.test_embedded import _helix
+
+    region = box_region(3)
+    region.lines = {"coil": _helix(1.5, 30, True)}
+    wire = [Reinforcement("coil", 0.785, 2.0e5)]
+    axis, point, angle = (1.0, 0.0, 0.0), (0.5, 0.5, 1.0), np.deg2rad(10.0)
+    body = RigidBody("top", ("z1",), point, "pose",
+                     rotation_vector_rad=tuple(angle * np.asarray(axis)))
+    soft = {"*": YeohMaterial(0.011, 0.0002, 1e-5)}
+    posed = solve(Problem(region, soft, [Fixed("z0", (0, 1, 2))], [], rigid_bodies=[body],
+                          reinforcements=wire), Job(steps=2))
+    assert posed.converged, posed.message
+    assert max(st.newton_iterations for st in posed.steps) <= 8
+    rotated = solve(Problem(region, soft, [Fixed("z0", (0, 1, 2)),
+                                           Rotation("z1", axis, point, angle)], [],
+                            reinforcements=wire), Job(steps=2))
+    assert rotated.converged, rotated.message
+    assert np.allclose(posed.steps[-1].u, rotated.steps[-1].u, atol=1e-8)
