@@ -26,7 +26,6 @@ from fea.linear_solver import (
     is_symmetric,
     reused_factor_solve,
 )
-from fea.load_path import scale as path_scale
 from fea.problem import Problem, Rotation, Solution, StepResult
 from fea.rigid import make_system
 from fea.stabilization import (
@@ -410,12 +409,10 @@ class NewtonSolver:
                     return trial, ev, ""
                 if best is None or m < best[0]:
                     best = (m, trial, ev)
-                if m < merit:
-                    break
             elif ev.min_det_f <= 0:
                 inverted = ev
             alpha *= 0.5
-        if best is not None and (best[0] < merit or inverted is None):
+        if best is not None and inverted is None:  # no trial lowered the merit or the slope
             m, trial, ev = best
             return trial, ev, ""
         if inverted is not None:
@@ -451,9 +448,9 @@ class NewtonSolver:
         loads = [ld for ld in self.problem.loads if self._volumes0[ld.boundary] > 0.0]
         if ev is None or not loads or self._prescribed_motion():
             return ""
-        dp = {ld.boundary: ld.pressure_mpa * (path_scale(ld.path, t_new)
-                                                 - path_scale(ld.path, t_before))
-              for ld in loads}
+        p_new = self.system.pressures(t_new, out.x)
+        p_before = self.system.pressures(t_before, out.x)
+        dp = {ld.boundary: p_new[ld.boundary] - p_before[ld.boundary] for ld in loads}
         work = sum(dp[ld.boundary] * (ev.volumes[ld.boundary] - volumes_before[ld.boundary])
                    for ld in loads)
         size = sum(abs(dp[ld.boundary]) * volumes_before[ld.boundary] for ld in loads)

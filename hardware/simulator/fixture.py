@@ -55,11 +55,10 @@ class FixtureResponse:
                        f"of {base.tolist()} kPa")
 
     def forces_n(self, pressures_kpa) -> tuple[float, float, float]:
-        """Sensor forces (N) at ``pressures_kpa`` with the plate fixed (eq. (20))."""
+        """Sensor forces (N) at ``pressures_kpa`` once the plate is fixed (eq. (20))."""
         from model.statics import normal_force_per_pressure
 
-        alpha = self.fixed.alpha_rad if self.fixed is not None else 0.0
-        per_mpa = float(normal_force_per_pressure(alpha, self.diameter_mm))
+        per_mpa = float(normal_force_per_pressure(self.fixed.alpha_rad, self.diameter_mm))
         dp_mpa = (np.asarray(pressures_kpa, dtype=float) - self.base_kpa) / 1000.0
         f = np.maximum(dp_mpa * per_mpa, 0.0)
         return (float(f[0]), float(f[1]), float(f[2]))

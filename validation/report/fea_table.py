@@ -120,14 +120,9 @@ def write_fea_table(path: Path, table: FeaTable) -> str:
 
 
 def _on(p: np.ndarray, levels: dict[int, float]) -> np.ndarray:
-    """Rows where each group in ``levels`` sits at its level and the others at 0 kPa, except
-    the groups given as None (free)."""
-    ok = np.ones(len(p), dtype=bool)
-    for g in (1, 2, 3):
-        want = levels.get(g, 0.0)
-        if want is not None:
-            ok &= np.abs(p[:, g - 1] - want) <= SAME_KPA
-    return ok
+    """Rows where each group in ``levels`` sits at its level and the others at 0 kPa."""
+    want = np.array([levels.get(g, 0.0) for g in (1, 2, 3)])
+    return np.all(np.abs(p - want) <= SAME_KPA, axis=1)
 
 
 def covered_plans(table: FeaTable, plans: tuple[tuple[str, dict], ...]
