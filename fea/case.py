@@ -52,6 +52,7 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, model_validator
 
+from fea.case_contact import ContactSpec
 from fea.case_reinforcement import ReinforcementSpec
 from fea.case_rigid import RigidBodySpec
 from fea.case_stages import StageSpec, check_stages
@@ -259,6 +260,7 @@ class Case(_Strict):
     output: OutputSpec = OutputSpec()
     rigid_body: list[RigidBodySpec] = []  # fea.case_rigid
     reinforcement: list[ReinforcementSpec] = []  # embedded wires (fea.case_reinforcement)
+    contact: list[ContactSpec] = []  # self-contact (fea.case_contact)
     _base_dir: str = PrivateAttr(".")
 
     @property
@@ -267,7 +269,8 @@ class Case(_Strict):
 
     @model_validator(mode="after")
     def _stages(self) -> Case:
-        check_stages(self.load, [rb.name for rb in self.rigid_body])  # fea.case_stages
+        check_stages(self.load, [rb.name for rb in self.rigid_body],  # fea.case_stages
+                     [rb.name for rb in self.rigid_body if rb.mode == "free"])
         return self
 
     @model_validator(mode="after")

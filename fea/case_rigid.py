@@ -107,9 +107,10 @@ class RigidBodySpec(_Strict):
     def boundary_names(self) -> tuple[str, ...]:
         return (self.boundary,) if self.boundary is not None else tuple(self.boundaries or ())
 
-    def to_core(self, path: LoadPath | None = None) -> RigidBody:
-        """The solver's body (degrees -> radians here only); ``path``: its load path
-        (``fea.case_stages``)."""
+    def to_core(self, path: LoadPath | None = None,
+                holds: tuple[tuple[float, float], ...] = ()) -> RigidBody:
+        """The solver's body (degrees -> radians here only); ``path``: its load path and
+        ``holds`` its held intervals (``fea.case_stages``)."""
         rotation = np.zeros(3)
         translation = np.zeros(3)
         if self.rotation is not None:
@@ -131,6 +132,7 @@ class RigidBodySpec(_Strict):
             moment_nmm=tuple(self.moment_nmm) if self.moment_nmm is not None else zero,
             sliding=self.sliding,
             path=path,
+            holds=holds,
         )
 
 
@@ -152,6 +154,7 @@ def state_row(state: RigidBodyState) -> dict[str, Any]:
         "reference_point_mm": [float(v) for v in state.reference_point_mm],
         "force_n": [float(v) for v in state.force_n],
         "moment_nmm": [float(v) for v in state.moment_nmm],
+        "held": state.held,
     }
 
 

@@ -9,6 +9,10 @@
     steps = 5
     pressure_kpa = {cavity_E1_L1 = 25.0, cavity_E1_L2 = 25.0, cavity_E1_L3 = 25.0}
 
+A stage's ``hold = ["platform_moving"]`` holds free rigid bodies through that stage at the
+pose they had at its start (the paper's blocked-force fixture, Sec. V-C: bend with one group,
+then fix the plate); their reaction is the fixture's force. A body not listed is free again.
+
 Each stage ends at the values it lists: ``pressure_kpa`` per cavity (kPa, a boundary of a
 ``[[load.cavity]]`` table) and ``rigid_body`` per body (the fraction, 0..1, of its prescribed
 pose and its load reached). What a stage does not list holds its value; everything starts at
@@ -44,10 +48,12 @@ class StageSpec(BaseModel):
     steps: Annotated[int, Field(ge=1, le=10000, strict=True)] = 4
     pressure_kpa: dict[str, Annotated[float, Field(allow_inf_nan=False)]] = {}
     rigid_body: dict[str, Annotated[float, Field(ge=0.0, le=1.0)]] = {}
+    hold: list[str] = []
 
 
-def check_stages(load: Any, rigid_body_names: list[str]) -> None:
-    """Cross-table checks of ``load.stage`` (``StageKeyError`` naming the key)."""
+def check_stages(load: Any, rigid_body_names: list[str], free_bodies: list[str]) -> None:
+    """Cross-table checks of ``load.stage`` (``StageKeyError`` naming the key);
+    ``free_bodies``: the names of mode "free" (the only ones a stage may hold)."""
     stages: list[StageSpec] = load.stage or []
     if not stages:
         return
@@ -69,6 +75,10 @@ def check_stages(load: Any, rigid_body_names: list[str]) -> None:
                 raise StageKeyError(("load", "stage", i, "rigid_body", name),
                                     stage.rigid_body[name],
                                     f"not a [[rigid_body]] name ({sorted(rigid_body_names)})")
+        for j, name in enumerate(stage.hold):
+            if name not in free_bodies:
+                raise StageKeyError(("load", "stage", i, "hold", j), name,
+                                    f"not a [[rigid_body]] of mode 'free' ({sorted(free_bodies)})")
     for i, c in enumerate(load.cavity or []):
         if c.boundary in last and last[c.boundary] != c.pressure_kpa:
             raise StageKeyError(("load", "cavity", i, "pressure_kpa"), c.pressure_kpa,
@@ -112,3 +122,17 @@ def body_path(load: Any, name: str) -> LoadPath | None:
     if not any(v is not None for v in values):
         return None
     return _path(stages, values)
+
+
+def body_holds(load: Any, name: str) -> tuple[tuple[float, float], ...]:
+    """The load-factor intervals over which consecutive stages hold a body (``hold``)."""
+    stages: list[StageSpec] = load.stage or []
+    total = sum(s.steps for s in stages)
+    out: list[tuple[float, float]] = []
+    done = 0
+    for stage in stages:
+        t0, done = done / total, done + stage.steps
+        if name in stage.hold:
+            t1 = done / total
+            out[-1:] = [(out[-1][0], t1)] if out and out[-1][1] == t0 else [*out[-1:], (t0, t1)]
+    return tuple(out)

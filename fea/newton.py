@@ -126,6 +126,9 @@ class NewtonSolver:
         self.ff = None
         self.fc = s.pattern.block(s.free_map, s.con_map)
         self.con = s.dirichlet.dofs
+        self._symmetric: bool | None = None  # the first tangent's test, kept across holds
+        # held bodies add constant values only, so a hold never needs the full tangent
+        self._moving = self._prescribed_motion()
         w = s.cell.weight.sum(axis=1)
         volume = float(w.sum())
         # the softest material's modulus: a volume mean is dominated by a steel coil (2 % of
@@ -154,14 +157,15 @@ class NewtonSolver:
         """
         if self.solver is None:
             s = self.system
-            symmetric = True
+            symmetric = True if self._symmetric is None else self._symmetric
             if ev.surface_data is not None:
                 surface = s.pattern.block(s.free_map, s.free_map).matrix(ev.surface_data)
                 symmetric = is_symmetric(surface)
+            self._symmetric = symmetric
             s.keep_surface_data = False
             upper = symmetric and self.kind == "pardiso"
             self.ff = s.pattern.block(s.free_map, s.free_map, upper=upper)
-            if upper and not self._prescribed_motion():
+            if upper and not self._moving:
                 # assemble straight into the solver's upper triangle from now on (the full
                 # tangent is only needed for K_fc dc, i.e. nonzero prescribed displacements)
                 s.reduce_output(self.ff.target(), self.ff.select.size)
@@ -169,6 +173,21 @@ class NewtonSolver:
                 ev.data = self.ff.target_data(ev.data)
             self.solver = DirectSolver(self.kind, symmetric)
         return self.solver
+
+    def _apply_holds(self, t: float, x: np.ndarray) -> bool:
+        """Hold or release rigid bodies at load factor t (``RigidSystem.hold``); a changed
+        prescribed set needs a new linear solver (its pattern) and new constraint blocks."""
+        s = self.system
+        if not hasattr(s, "hold") or not s.hold(t, x):
+            return False
+        if self.solver is not None:
+            self.solver.release()
+        self.solver, self.ff = None, None
+        self.fc = s.pattern.block(s.free_map, s.con_map)
+        self.con = s.dirichlet.dofs
+        held = ", ".join(sorted(s.held)) or "none"
+        self._report(t, f"rigid bodies held from t = {t:.4g}: {held}")
+        return True
 
     def _prescribed_motion(self) -> bool:
         """Any nonzero prescribed displacement or a rotation (needs the full tangent)."""
@@ -251,6 +270,8 @@ class NewtonSolver:
         x = x_start.copy()
         u_base = (x_start if base is None else base)[: s.n_u]
         target_c = s.dirichlet.values(t)
+        if not self._moving:  # constant values (a hold's): drop the predictor's round-off
+            x[self.con] = target_c
         ev = self._evaluate(x, t, True)
         if not ev.min_det_f > 0:
             return StepOutcome(False, x, None, 0, [], self._inverted(ev))
@@ -486,11 +507,15 @@ class NewtonSolver:
         stabilizing = False  # once a step needed stabilization, the next ones start with it
         stabilized = polished = 0
         self._report(0.0, f"{s.n} DOFs")
+        breaks = s.hold_breaks() if hasattr(s, "hold_breaks") else []
+        self._apply_holds(0.0, x)
         try:
             while t < 1.0 - 1e-12:
                 t_new = min(1.0, t + dt)
                 if 1.0 - t_new < 1e-9:
                     t_new = 1.0
+                # a hold begins or ends exactly at a converged state
+                t_new = min([t_new, *(b for b in breaks if b > t + 1e-12)])
                 if stabilizing:
                     out = self._stabilized_step(x, t, t_new)
                 else:
@@ -523,6 +548,9 @@ class NewtonSolver:
                         polished += bool(out.stabilization["polished"])
                     history = [*history[-3:], (t_new, out.x)]
                     x, t = out.x, t_new
+                    if self._apply_holds(t, x):
+                        # the predictor's polynomial spans a change of constraints: restart it
+                        history, slope0 = [(t, x)], None
                     self._t_done = t
                     volumes = dict(out.evaluation.volumes)
                     unphysical = ""
@@ -594,6 +622,7 @@ class NewtonSolver:
             extra={
                 **({"rigid_bodies": dict(ev.rigid_bodies)} if ev.rigid_bodies else {}),
                 **({"stabilization": out.stabilization} if out.stabilization else {}),
+                **({"contact": dict(ev.contact)} if ev.contact is not None else {}),
             },
         )
 

@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 
+from fea.contact import Contact
 from fea.embedded import Reinforcement
 from fea.load_path import LoadPath
 from fea.materials import Material
@@ -112,6 +113,7 @@ class Problem:
     # 3 and 4 rules have negative weights)
     quadrature_order: int | None = None
     rigid_bodies: list[RigidBody] = field(default_factory=list)  # fea.rigid_body
+    contacts: list[Contact] = field(default_factory=list)  # self-contact (fea.contact)
 
 
 @dataclass

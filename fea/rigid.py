@@ -28,6 +28,7 @@ rows; the elimination removes those dofs, adds 6 per body and keeps the tangent'
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass
 
 import numpy as np
@@ -121,20 +122,49 @@ class RigidSystem:
         self.wmap = np.arange(inner.n)
         self.wmap[n_u:] += self.n_q
         self.tied = np.concatenate([b.tied for b in self.bodies])
-        body_dofs, body_values, body_paths = [], [], []
-        for b in self.bodies:
-            final = self._final_body_dofs(b)
-            for k in b.prescribed:
-                body_dofs.append(b.offset + k)
-                body_values.append(final[k])
-                body_paths.append(b.spec.path)
-        self.dirichlet = _Dirichlet(inner.dirichlet, np.array(body_dofs, dtype=np.int64),
-                                    np.array(body_values, dtype=float), body_paths)
-        self.free, self.free_dofs, self.free_map, self.con_map = dof_maps(
-            self.n, self.dirichlet.dofs, self.tied)
+        self.held: dict[str, np.ndarray] = {}  # name -> the held values of its active dofs
+        self._set_dirichlet()
         self._build_pattern()
         self._target: np.ndarray | None = None
         self.data_size = self.pattern.nnz
+
+    def _set_dirichlet(self) -> None:
+        """The prescribed set: the inner constraints, the bodies' prescribed dofs and the
+        dofs of the bodies held now (``hold``), with the free and constrained maps."""
+        body_dofs, body_values, body_paths = [], [], []
+        constant = ((0.0, 1.0), (1.0, 1.0))
+        for b in self.bodies:
+            held = self.held.get(b.spec.name)
+            final = self._final_body_dofs(b) if held is None else held
+            for k in (b.prescribed if held is None else range(len(b.active))):
+                body_dofs.append(b.offset + k)
+                body_values.append(final[k])
+                body_paths.append(b.spec.path if held is None else constant)
+        self.dirichlet = _Dirichlet(self.inner.dirichlet, np.array(body_dofs, dtype=np.int64),
+                                    np.array(body_values, dtype=float), body_paths)
+        self.free, self.free_dofs, self.free_map, self.con_map = dof_maps(
+            self.n, self.dirichlet.dofs, self.tied)
+
+    # -- stage holds (RigidBody.holds) -----------------------------------------------------
+    def hold_breaks(self) -> list[float]:
+        """The load factors in (0, 1) where a hold begins or ends: steps must land on them."""
+        ts = {t for b in self.bodies for h in b.spec.holds for t in h}
+        return sorted(t for t in ts if 0.0 < t < 1.0)
+
+    def hold(self, t: float, x: np.ndarray) -> bool:
+        """Hold the bodies whose hold interval starts at or spans load factor t (going up) at
+        their pose in x, release the others; True if the prescribed set changed."""
+        now = {b.spec.name for b in self.bodies
+               if any(t0 <= t + 1e-12 and t < t1 - 1e-12 for t0, t1 in b.spec.holds)}
+        if now == set(self.held):
+            return False
+        self.held = {b.spec.name: (self.held.get(b.spec.name)
+                                   if b.spec.name in self.held
+                                   else x[b.offset : b.offset + len(b.active)].copy())
+                     for b in self.bodies if b.spec.name in now}
+        self._set_dirichlet()
+        self._target, self.data_size = None, self.pattern.nnz  # solver layout: set again
+        return True
 
     # -- passthrough -----------------------------------------------------------------------
     @property
@@ -186,6 +216,14 @@ class RigidSystem:
                 # the solver decides from the final values whether a motion is prescribed
                 raise ValueError(f"{f}.path = {rb.path!r} is not allowed: a prescribed "
                                  "body's path must not end at 0 after moving")
+            if rb.holds and rb.mode != "free":
+                raise ValueError(f"{f}.holds = {rb.holds!r} is not allowed: only a free body "
+                                 f"is held by a stage (mode = {rb.mode!r})")
+            ends = [v for h in rb.holds for v in (h if len(h) == 2 else (np.nan, np.nan))]
+            if rb.holds and not (all(np.isfinite(ends)) and ends[0] >= 0.0 and ends[-1] <= 1.0
+                                 and all(hi > lo for lo, hi in itertools.pairwise(ends))):
+                raise ValueError(f"{f}.holds = {rb.holds!r} is not allowed: disjoint "
+                                 "intervals (t0, t1) rising within [0, 1]")
             if rb.sliding and analysis != "axisymmetric":
                 raise ValueError(f"{f}.sliding = True is not allowed: axisymmetric bodies only")
             comps = (1,) if rb.sliding else TIED_COMPONENTS[analysis]
@@ -390,7 +428,8 @@ class RigidSystem:
             surface = self._reduce(ev.surface_data, jac, moments)
         return Evaluation(r, data, ev.min_det_f, ev.worst_element,
                           float(np.sqrt(ev.external_norm**2 + load_sq)), ev.volumes,
-                          surface, external, rigid_bodies=states, max_det_f=ev.max_det_f)
+                          surface, external, rigid_bodies=states, max_det_f=ev.max_det_f,
+                          contact=ev.contact)
 
     def _geometric(self, b: _Body, arms: np.ndarray, S: np.ndarray, r_t: np.ndarray,
                    moment: np.ndarray) -> np.ndarray:
@@ -456,4 +495,4 @@ class RigidSystem:
             moment = np.zeros(3)
         R = exp_map(phi)
         return RigidBodyState(c.copy(), R, phi.copy(), b.x_ref + c, force, moment,
-                              self.analysis)
+                              self.analysis, held=b.spec.name in self.held)

@@ -15,6 +15,10 @@ Modes: ``free`` (pose unknown, loaded by ``force_n`` / ``moment_nmm``), ``fixed`
 R = I), ``rotation`` (R prescribed, translation free), ``pose`` (R and c prescribed).
 Prescribed values and loads are final values, ramped with the load factor (the rotation
 vector linearly: a rotation about a fixed axis).
+
+``holds`` (free bodies only): load-factor intervals ``(t0, t1)`` over which the body is held
+at the pose it reached at t0, as Abaqus' ``*BOUNDARY, FIXED`` in a later step. This is the
+paper's blocked-force fixture (Sec. V-C): bend the robot with one group, then fix the plate.
 """
 
 from __future__ import annotations
@@ -44,6 +48,7 @@ class RigidBody:
     moment_nmm: Vector3 = (0.0, 0.0, 0.0)  # about the reference point
     sliding: bool = False  # axisymmetric only: u_r of the tied nodes stays free
     path: LoadPath | None = None  # ramp of the prescribed motion and load (fea.load_path)
+    holds: tuple[tuple[float, float], ...] = ()  # (t0, t1): held at its pose at t0 (free)
 
 
 @dataclass
@@ -65,3 +70,4 @@ class RigidBodyState:
     force_n: np.ndarray  # (3,)
     moment_nmm: np.ndarray  # (3,)
     analysis: str = "3d"  # of the region: which translation component is axial
+    held: bool = False  # held by a stage's fixture at this state (``RigidBody.holds``)

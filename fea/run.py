@@ -29,7 +29,7 @@ from fea import mapping
 from fea.case import COMPONENTS, Case, build_materials
 from fea.case_reinforcement import build_reinforcements
 from fea.case_rigid import AXIAL, rigid_step_fields
-from fea.case_stages import body_path, pressure_path, stage_steps
+from fea.case_stages import body_holds, body_path, pressure_path, stage_steps
 from fea.job import Job
 from fea.problem import (
     Fixed,
@@ -122,7 +122,9 @@ def build_problem(case: Case, region: Region) -> Problem:
         volume_control=_volume_control(case, region),
         reinforcements=build_reinforcements(case.reinforcement, region),
         formulation=case.solver.formulation,
-        rigid_bodies=[rb.to_core(body_path(case.load, rb.name)) for rb in case.rigid_body],
+        rigid_bodies=[rb.to_core(body_path(case.load, rb.name), body_holds(case.load, rb.name))
+                      for rb in case.rigid_body],
+        contacts=[c.to_core() for c in case.contact],
     )
 
 
@@ -221,6 +223,8 @@ def step_row(case: Case, step: StepResult, top: MeanAxialDisplacement | None = N
     row.update(rigid_step_fields(step.extra.get("rigid_bodies", {})))
     if "stabilization" in step.extra:
         row["stabilization"] = dict(step.extra["stabilization"])
+    if "contact" in step.extra:
+        row["contact"] = dict(step.extra["contact"])
     row["reactions"] = {k: np.asarray(v).tolist() for k, v in step.reactions.items()}
     return row
 
@@ -294,6 +298,15 @@ def pressure_max_kpa(rows: list[dict[str, Any]]) -> dict[str, float]:
     return out
 
 
+def _file_sha256(path: str | None) -> str | None:
+    """sha256 of the case file's bytes, so a result can be matched to its case text later."""
+    import hashlib
+
+    if path is None or not Path(path).is_file():
+        return None
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
 def run_region(
     case: Case,
     region: Region,
@@ -326,6 +339,7 @@ def run_region(
     rows: list[dict[str, Any]] = []
     summary: dict[str, Any] = {
         "case": case_path,
+        "case_sha256": _file_sha256(case_path),
         "geometry": case.geometry.kind,
         "analysis": region.analysis,
         "elements": int(region.mesh.t.shape[1]),

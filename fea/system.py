@@ -29,6 +29,7 @@ from fea.constitution import (
     yeoh_isochoric,
 )
 from fea.constraints import DirichletSet, dirichlet_set
+from fea.contact import ContactTerms
 from fea.embedded import embedded_terms
 from fea.forms import (
     PointData,
@@ -100,6 +101,7 @@ class Evaluation:
     external: np.ndarray | None = None  # f_ext on the u dofs (pressure loads)
     max_det_f: float = float("nan")  # largest J at a quadrature point
     rigid_bodies: dict = field(default_factory=dict)  # name -> RigidBodyState (fea.rigid)
+    contact: dict | None = None  # self-contact state (fea.contact.ContactTerms.evaluate)
 
 
 def _elements(mesh: skfem.Mesh) -> tuple[skfem.Element, skfem.Element]:
@@ -290,6 +292,10 @@ class System:
         self.embedded = embedded_terms(region, problem.reinforcements, self.basis_u)
         self.n_w = 0 if self.embedded is None else self.embedded.n_stress
         self.w0 = self.n_u + self.n_p  # first wire-stress dof
+        self.contact = None
+        if problem.contacts:
+            self.contact = ContactTerms(region, problem.contacts, self.basis_u,
+                                        float(2.0 * self.mf.c10.min()))
         self.n = self.n_u + self.n_p + self.n_w + self.n_vc
         self.pattern = self._build_pattern()
         self.data_size = self.pattern.nnz  # length of Evaluation.data (see ``reduce_output``)
@@ -297,10 +303,14 @@ class System:
         self.keep_surface_data = False  # the Newton solver's symmetry test asks for it once
         self.chunks = self._chunks()
         n_cell_blocks = 4 if self.mixed else 1
-        n_blocks = len(self.pattern.block_start) - (4 if self.embedded is not None else 0)
+        n_all = len(self.pattern.block_start)
+        n_contact = 1 if self.contact is not None else 0
+        n_blocks = n_all - n_contact - (4 if self.embedded is not None else 0)
         self.surface_positions = self.pattern.positions(list(range(n_cell_blocks, n_blocks)))
-        if self.embedded is not None:  # the wires' four blocks are the last ones
+        if self.embedded is not None:  # the wires' four blocks, then the contact block
             self.embedded_positions = self.pattern.positions(list(range(n_blocks, n_blocks + 4)))
+        if self.contact is not None:
+            self.contact_positions = self.pattern.positions([n_all - 1])
         self.free, self.free_dofs, self.free_map, self.con_map = dof_maps(
             self.n, self.dirichlet.dofs)
 
@@ -334,6 +344,8 @@ class System:
             blocks += [(fn, d, last, 1), (last, 1, fn, d), (last[:1], 1, last[:1], 1)]
         if self.embedded is not None:
             blocks += self.embedded.stress_blocks(n_nodes_u + self.n_p)
+        if self.contact is not None:
+            blocks.append(self.contact.block())
         return SparsePattern(blocks, node_start, node_size)
 
     def reduce_output(self, target: np.ndarray, size: int) -> None:
@@ -376,6 +388,8 @@ class System:
         self.surface_positions = target[self.surface_positions]
         if self.embedded is not None:
             self.embedded_positions = target[self.embedded_positions]
+        if self.contact is not None:
+            self.contact_positions = target[self.contact_positions]
         self.data_size = size + 1
         self.reduced = True
 
@@ -489,6 +503,10 @@ class System:
             wire_force, residual[self.w0 : w1], wire_values = self.embedded.mixed(
                 u, x[self.w0 : w1], tangent)
             residual[: self.n_u] += wire_force
+        contact_values = contact_state = None
+        if self.contact is not None:
+            r_c, contact_values, contact_state = self.contact.evaluate(u, tangent)
+            residual[: self.n_u] += r_c
         if self.vc is not None:
             residual[-1] = self.ramp.target(load_factor) - volumes[vc_name]
             if tangent:
@@ -505,6 +523,9 @@ class System:
             if wire_values is not None:
                 data += self.pattern.partial_data(self.embedded_positions, wire_values,
                                                   self.data_size)
+            if contact_values is not None:
+                data += self.pattern.partial_data(self.contact_positions, [contact_values],
+                                                  self.data_size)
         return Evaluation(residual, data, bad.min_det_f, bad.worst, float(np.linalg.norm(f_ext)),
                           volumes, surface_data if self.keep_surface_data else None, f_ext,
-                          max(t.max_det_f for t in parts))
+                          max(t.max_det_f for t in parts), contact=contact_state)

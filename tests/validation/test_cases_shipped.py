@@ -4,6 +4,7 @@ model's group numbering, and the cheapest one runs end to end."""
 
 from __future__ import annotations
 
+import hashlib
 import json
 import math
 import subprocess
@@ -15,8 +16,6 @@ import pytest
 
 from fea.case import Case
 from fea.case_stages import stage_steps
-from fea.rotation import exp_map
-from model.pose import platform_pose
 from validation.cli.fea import case_from_dict
 from validation.edge import files
 
@@ -101,23 +100,38 @@ def test_hold_sweep_holds_group_one_while_group_two_is_swept():
     assert holds == [10.0, 20.0, 30.0] and sweeps == 3
 
 
-def test_blocked_force_pose_is_the_model_pose():
-    """alpha = 30 deg at theta = -60 deg, L = 75 mm: the translation is model.pose's; the
-    stages pose at 15 and 30 deg and load one, two, three groups at each angle."""
+def test_blocked_force_holds_the_bend_of_group_1():
+    """The paper's fixture (Sec. V-C): a free stage bends with group 1 alone, the plate is
+    held, groups 1, 2, 3 gain +25 kPa in turn, and the hold ends only back at its base (so
+    the release is at equilibrium)."""
+    from fea.case_stages import body_holds
+
     case = _load("robot_blocked_force")[1]
     (body,) = case.rigid_body
-    assert body.mode == "pose"
-    position, rotation = platform_pose(math.radians(-60.0), math.radians(30.0), 75.0)
-    reference = np.array([0.0, 0.0, 75.0])
-    assert np.allclose(np.array(body.pose.translation_mm) + reference, position, atol=1e-4)
-    assert np.allclose(exp_map(np.array(body.to_core().rotation_vector_rad)), rotation,
-                       atol=1e-14)
-    assert body.pose.alpha_deg == 30.0 and body.pose.theta_deg == -60.0
-    fractions = [s.rigid_body["platform_moving"] for s in case.load.stage if s.rigid_body]
-    assert fractions == [0.5, 1.0]
-    loaded = [sorted({int(k.split("_E")[1][0]) for k, v in s.pressure_kpa.items() if v == 25.0})
-              for s in case.load.stage if s.pressure_kpa and 25.0 in s.pressure_kpa.values()]
-    assert loaded == [[1], [2], [3], [1], [2], [3]]
+    assert body.mode == "free" and body.name == "platform_moving"
+    stages = case.load.stage
+    assert len(body_holds(case.load, body.name)) == 2
+    level = np.zeros(3)
+    groups = []  # per stage: group pressures after it, and whether it holds
+    for st in stages:
+        for k, v in st.pressure_kpa.items():
+            level[int(k.split("_E")[1][0]) - 1] = v
+        groups.append((level.copy(), "platform_moving" in st.hold))
+    bases, raised = [], []
+    for k, (after, held) in enumerate(groups):
+        before = groups[k - 1][0] if k else np.zeros(3)
+        if not held:
+            assert np.all(after[1:] == 0.0) and after[0] > before[0]  # group 1 bends alone
+            assert k == 0 or np.array_equal(before, bases[-1])  # released at its base
+            bases.append(after)
+        else:
+            up = np.flatnonzero(after > before)
+            if up.size:
+                assert after[up[0]] - bases[-1][up[0]] == pytest.approx(25.0)
+                raised.append(int(up[0]) + 1)
+    assert [b[0] for b in bases] == [10.0, 22.2]
+    assert raised == [1, 2, 3, 1, 2, 3]
+    assert np.allclose(groups[-1][0], bases[-1] + 25.0)
 
 
 def test_fau_axisym_runs_end_to_end(tmp_path):
@@ -133,6 +147,9 @@ def test_fau_axisym_runs_end_to_end(tmp_path):
     assert proc.returncode == 0, proc.stderr[-2000:]
     summary = json.loads(proc.stdout)
     assert summary["converged"]
+    # the case text's hash, so a result given to the report can be matched to its case
+    want = hashlib.sha256((CASES / "fau_axisym.toml").read_bytes()).hexdigest()
+    assert summary["case_sha256"] == want
     last = summary["steps"][-1]
     assert last["pressure_kpa"]["cavity_L1"] == pytest.approx(45.0)
     assert last["elongation_source"] == "rigid_body:platform_top"

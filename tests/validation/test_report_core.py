@@ -146,13 +146,13 @@ def test_rig_database_points_become_series(tmp_path):
 
 
 def _robot_step(p: tuple[float, float, float], alpha_deg: float, theta_deg: float = 0.0,
-                force_n=(0.0, 0.0, 0.0)) -> dict:
+                force_n=(0.0, 0.0, 0.0), held: bool = False) -> dict:
     a = math.radians(alpha_deg)
     rot = [[math.cos(a), 0.0, math.sin(a)], [0.0, 1.0, 0.0], [-math.sin(a), 0.0, math.cos(a)]]
     cavities = {f"cavity_E{g}_L{j}": p[g - 1] for g in (1, 2, 3) for j in (1, 2, 3)}
     return {"pressure_kpa": cavities, "rigid_bodies": {"platform_moving": {
         "alpha_deg": alpha_deg, "theta_deg": theta_deg, "rotation_matrix": rot,
-        "force_n": list(force_n)}}}
+        "force_n": list(force_n), "held": held}}}
 
 
 def test_robot_steps_give_group_pressures_pose_and_normal_force():
@@ -167,26 +167,38 @@ def test_robot_steps_give_group_pressures_pose_and_normal_force():
 
 
 def test_blocked_force_steps_become_increment_series():
-    k, c15 = 0.68, math.cos(math.radians(15))  # N/kPa along the normal
+    """The shipped case's order: bend freely with group 1, hold, raise one group after the
+    other, come back while held, release and bend further for the next angle."""
+    k = 0.68  # N/kPa along the normal
 
-    def step(p):  # F1 = k * sum(p) along the normal, plus a base force of 2 N
-        return _robot_step(p, 15.0, force_n=(0.0, 0.0, (2.0 + k * sum(p)) / c15))
+    def step(p, alpha, held=True, base=10.0):  # F1 = k * (sum(p) - base) + 2 N, on the normal
+        c = math.cos(math.radians(alpha))
+        return _robot_step(p, alpha, force_n=(0.0, 0.0, (2.0 + k * (sum(p) - base)) / c),
+                           held=held)
 
-    steps = [step((0.0, 0.0, 0.0))]
-    steps += [step((d, 0.0, 0.0)) for d in (5.0, 25.0)]  # group 1 raised
-    steps += [step((25.0, d, 0.0)) for d in (10.0, 25.0)]  # then group 2
-    steps += [step((12.0, 12.0, 12.0))]  # the way back: in no series
+    steps = [step((5.0, 0.0, 0.0), 7.8, held=False), step((10.0, 0.0, 0.0), 15.0, held=False)]
+    steps += [step((10.0 + d, 0.0, 0.0), 15.0) for d in (5.0, 25.0)]  # group 1 raised
+    steps += [step((35.0, d, 0.0), 15.0) for d in (10.0, 25.0)]  # then group 2
+    steps += [step((22.0, 12.0, 0.0), 15.0), step((10.0, 0.0, 0.0), 15.0)]  # the way back
+    steps += [step((16.0, 0.0, 0.0), 22.0, held=False),  # released: bend on (in no series)
+              step((22.2, 0.0, 0.0), 30.0, held=False, base=22.2),
+              step((47.2, 0.0, 0.0), 30.0, base=22.2)]
     res = fea_source.FeaResult("robot_blocked_force", "ran", summary={"steps": steps})
-    found = fea_source.blocked_force_points(res, (15.0,))
+    found = fea_source.blocked_force_points(res, (15.0, 30.0))
     x, f = found[(15.0, 1, ())]
-    np.testing.assert_allclose(x, [0.0, 5.0, 25.0])
-    np.testing.assert_allclose(f, [0.0, k * 5.0, k * 25.0], rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(x, [5.0, 25.0])  # the base (0, 0) is the free step before
+    np.testing.assert_allclose(f, [k * 5.0, k * 25.0], rtol=1e-12, atol=1e-12)
     x, f = found[(15.0, 2, (1,))]
     np.testing.assert_allclose(x, [0.0, 10.0, 25.0])  # group 1 at the top, group 2 at 0..25
     np.testing.assert_allclose(f, [k * 25.0, k * 35.0, k * 50.0], rtol=1e-12)
     # groups 1 and 2 at the top start group 3's sweep (at 0); the way back is in no series
     assert found[(15.0, 3, (1, 2))][0].tolist() == [0.0]
-    assert not fea_source.blocked_force_points(res, (30.0,))
+    x, f = found[(30.0, 1, ())]
+    np.testing.assert_allclose(x, [25.0])
+    np.testing.assert_allclose(f, [k * 25.0], rtol=1e-12)
+    assert set(found) == {(15.0, 1, ()), (15.0, 2, (1,)), (15.0, 3, (1, 2)), (30.0, 1, ()),
+                          (30.0, 2, (1,))}
+    assert not fea_source.blocked_force_points(res, (45.0,), tol_deg=1.0)
 
 
 def test_model_force_of_a_held_group_adds_its_share():

@@ -46,6 +46,9 @@ class ReportOptions:
         (docs/robot-fea.md); without it their cached results are used where they exist.
     fea, simulate_rig, renders: switch sources off (tests and previews).
     fea_results: results to use instead of running cases (tests), by case name.
+    given_fea: ``pasoro fea run`` results given by ``--fea-results``
+        (:func:`fea_source.given_results`), by case name: used for their case instead of
+        the cache or a run (status ``given``, their folder as provenance).
     argv: the command line, for the page's "reproduce" section.
     """
 
@@ -58,6 +61,7 @@ class ReportOptions:
     simulate_rig: bool = True
     renders: bool = True
     fea_results: dict[str, fea_source.FeaResult] | None = None
+    given_fea: dict[str, fea_source.FeaResult] | None = None
     argv: tuple[str, ...] = ()
     cases_dir: Path = fea_source.CASES_DIR
 
@@ -76,14 +80,18 @@ class ReportResult:
 
 
 def gather_fea(opts: ReportOptions, progress: Progress) -> dict[str, fea_source.FeaResult]:
-    """Every case of :data:`fea_source.CASE_NAMES`: run, cached, skipped or missing."""
+    """Every case of :data:`fea_source.CASE_NAMES`: given, run, cached, skipped or missing."""
+    given = dict(opts.given_fea or {})
     if opts.fea_results is not None:
-        return dict(opts.fea_results)
+        return dict(opts.fea_results) | given
     cache = opts.out_dir / "cache"
     out: dict[str, fea_source.FeaResult] = {}
     names = fea_source.CASE_NAMES
     for k, name in enumerate(names):
         progress("fea", k, len(names), name)
+        if name in given:  # --fea-results: instead of the cache or a run
+            out[name] = given[name]
+            continue
         if not opts.fea:
             out[name] = fea_source.FeaResult(name, "skipped", "FEA switched off")
             continue
@@ -103,6 +111,50 @@ def gather_fea(opts: ReportOptions, progress: Progress) -> dict[str, fea_source.
         out[name] = fea_source.run_or_load(case, cache, case_progress, run=run)
     progress("fea", len(names), len(names), "done")
     return out
+
+
+def given_notes(fea: dict[str, fea_source.FeaResult]) -> list[str]:
+    """The page's lines on the results of ``--fea-results``: which cases, from where, whether
+    their case is the shipped one, and which are partial."""
+    out = []
+    for r in fea.values():
+        if r.given:
+            out.append(f"--fea-results: {r.name} is the given result in {r.provenance} (a "
+                       f"pasoro fea run of {r.case_path}), not the cache or a run; "
+                       f"{r.reason}.")
+    return out
+
+
+def _fea_label(r: fea_source.FeaResult, name: str | None = None) -> str:
+    """``FEA (case)``; a given result says so (and whether its case differs), a partial one
+    where it stopped. Results of the cache or a run keep their label."""
+    name = name or r.name
+    if not r.given:
+        return f"FEA ({name})"
+    what = "given, case differs from the shipped one" if r.case_match == "differs" else "given"
+    label = f"FEA ({name}, {what})"
+    if r.partial and r.last_pressure_kpa is not None:
+        label += f", converged to {r.last_pressure_kpa:.3g} kPa"
+    return label
+
+
+def _fea_provenance(r: fea_source.FeaResult, what: str) -> str:
+    """Where an FEA curve's numbers come from: the case file, or a given result's folder."""
+    if not r.given:
+        return f"{r.case_path}: {what}"
+    partial = (f"; partial ({r.summary.get('status') or 'not converged'}): its "
+               f"{len(r.summary.get('steps') or [])} converged steps" if r.partial else "")
+    return (f"given result {r.provenance} (--fea-results; pasoro fea run of {r.case_path}; "
+            f"{r.case_check}{partial}): {what}")
+
+
+def _note_given(q: Quantity, r: fea_source.FeaResult) -> None:
+    """A quantity's note on a given FEA result (once per case)."""
+    if not r.given:
+        return
+    note = f"FEA {r.name}: the given result in {r.provenance} (--fea-results); {r.reason}."
+    if note not in q.notes:
+        q.notes.append(note)
 
 
 def fit_fea_law(fea: dict[str, fea_source.FeaResult]) -> tuple[Any, dict | None, str]:
@@ -125,7 +177,8 @@ def fit_fea_law(fea: dict[str, fea_source.FeaResult]) -> tuple[Any, dict | None,
         info = {"degree": 2, "c0": c[0], "c1": c[1], "c2": c[2], "r_squared": fit.r_squared,
                 "rms_mm": fit.rms_mm, "valid_kpa": [fit.law.min_pressure_kpa,
                                                      fit.law.max_pressure_kpa],
-                "source": f"{name} ({how})", "case": name}
+                "source": f"{name} ({how})" + (f", given result {r.provenance}" if r.given
+                                                else ""), "case": name}
         return fit.law, info, ""
     return None, None, "; ".join(reasons) or "no FAE result"
 
@@ -158,11 +211,12 @@ def fae_quantity(fea: dict, law_fea: Any, law_info: dict | None, law_missing: st
         if r is None or not r.summary.get("steps"):
             raise ValueError(r.reason if r else "not run")
         p, dl, how = fea_source.fae_elongation(r)
-        label = f"FEA ({r.name})"
+        label = _fea_label(r)
         if r.status == "failed":
             label += f", converged to {p[-1]:.3g} kPa"
             q.notes.append(f"The FEA stopped at {p[-1]:.3g} kPa: {r.reason}")
-        q.add(Curve("fea", label, p, dl, f"{r.case_path}: {how}", kind="points"))
+        _note_given(q, r)
+        q.add(Curve("fea", label, p, dl, _fea_provenance(r, how), kind="points"))
         q.notes.append(f"FEA elongation: {how}.")
     except ValueError as exc:
         q.missing["fea"] = str(exc)
@@ -184,9 +238,10 @@ def _robot_fea_curves(fea: dict, name: str, groups: tuple[int, ...], series: str
     except ValueError as exc:
         return None, str(exc)
     p = a["pressures_kpa"][:, groups[0] - 1]
-    return Curve("fea", f"FEA ({name}), {series}", np.r_[0.0, p],
+    return Curve("fea", f"{_fea_label(r, name)}, {series}", np.r_[0.0, p],
                  np.r_[0.0 if y == "alpha_deg" else np.nan, a[y]],
-                 f"{r.case_path}: platform_moving pose", series=series, kind="points"), ""
+                 _fea_provenance(r, "platform_moving pose"), series=series,
+                 kind="points"), ""
 
 
 def bending_quantities(fea: dict, law_fea: Any, rig_runs: list, quick: bool) -> list[Quantity]:
@@ -216,6 +271,8 @@ def bending_quantities(fea: dict, law_fea: Any, rig_runs: list, quick: bool) -> 
                          prov, series=series))
         for q, y in ((qa, "alpha_deg"), (qt, "theta_deg")):
             curve, why = _robot_fea_curves(fea, case, groups, series, y)
+            if curve is not None:
+                _note_given(q, fea[case])
             if curve is None:
                 q.missing[f"fea ({series})"] = why + (
                     "; in --quick the model stands in for the robot FEA" if quick else "")
@@ -242,8 +299,10 @@ def bending_quantities(fea: dict, law_fea: Any, rig_runs: list, quick: bool) -> 
             raise ValueError((r.reason or r.status) if r is not None else "not run")
         for h, (x, alpha) in fea_source.hold_sweep_points(r, model_source.HOLD_KPA).items():
             series = f"group 1 held at {h:g} kPa"
-            qh.add(Curve("fea", f"FEA (robot_hold_sweep), {series}", x, alpha,
-                         f"{r.case_path}: platform_moving pose", series=series, kind="points"))
+            qh.add(Curve("fea", f"{_fea_label(r, 'robot_hold_sweep')}, {series}", x, alpha,
+                         _fea_provenance(r, "platform_moving pose"), series=series,
+                         kind="points"))
+        _note_given(qh, r)
     except ValueError as exc:
         qh.missing["fea"] = str(exc)
     qh.notes.append(paper.HOLD_NOTE)
@@ -305,9 +364,12 @@ def force_quantities(fea: dict, law_fea: Any, rig_runs: list) -> list[Quantity]:
             found = fea_source.blocked_force_points(r, (alpha,))
             for (_, g, held), (x, f) in found.items():
                 series = names.get((g, held), f"+group {g}")
-                q.add(Curve("fea", f"FEA (robot_blocked_force), {series}", np.r_[0.0, x],
-                            np.r_[0.0, f], f"{r.case_path}: platform_moving reaction along "
-                            "its normal, less the base state's", series=series, kind="points"))
+                label = _fea_label(r, "robot_blocked_force")
+                q.add(Curve("fea", f"{label}, {series}", np.r_[0.0, x],
+                            np.r_[0.0, f], _fea_provenance(r, "platform_moving reaction along "
+                                                           "its normal, less the base state's"),
+                            series=series, kind="points"))
+            _note_given(q, r)
             if not found:
                 raise ValueError(f"no step with platform_moving at {alpha:g} deg")
         except ValueError as exc:
@@ -375,6 +437,7 @@ def build_report(opts: ReportOptions, progress: Progress | None = None) -> Repor
                           "cores they exceed the report's budget (docs/robot-fea.md). Their "
                           "cached results are used where they exist; pass --solve-3d to run "
                           "them.")
+    mode_notes += given_notes(fea)
 
     rig_runs: list = []
     if opts.rig_db is not None:
@@ -435,7 +498,9 @@ def build_report(opts: ReportOptions, progress: Progress | None = None) -> Repor
         if robot is None:
             why = "no robot FEA result (the robot cases are not shipped or not run)"
         shots.append({"title": "Deformed robot (FEA, last step)", "png": png and str(png),
-                      "reason": why or "", "caption": robot.name if robot else ""})
+                      "reason": why or "", "caption": (robot.name if robot else "") + (
+                          f" (given result {robot.provenance})" if robot and robot.given
+                          else "")})
         progress("renders", 2, 3, "molds")
         png, why, info = renders.mold_set(out / "figures" / "render_molds.png")
         shots.append({"title": "Mold set of one FAE (exploded)", "png": png and str(png),

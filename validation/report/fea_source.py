@@ -19,7 +19,7 @@ import inspect
 import json
 import shutil
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -32,6 +32,8 @@ from validation.shipped_cases import CASES_DIR
 CASE_NAMES = ("fae_axisym", "robot_one_group", "robot_two_groups", "robot_hold_sweep",
               "robot_blocked_force", "fae_3d")
 MARKER = "report-cache.json"
+#: The status of a result given by ``pasoro report --fea-results``.
+GIVEN = "given"
 
 BUILTIN_FAE_AXISYM = """\
 # Made by pasoro report (validation/report/fea_source.py) until validation/cases ships one.
@@ -68,7 +70,12 @@ class CaseInput:
 
 @dataclass
 class FeaResult:
-    """One case's result. ``status``: ran, cached, skipped, missing or failed."""
+    """One case's result. ``status``: ran, cached, given, skipped, missing or failed.
+
+    ``given``: a ``pasoro fea run`` result of ``pasoro report --fea-results``
+    (:func:`given_results`); ``provenance`` names its folder and ``case_check`` says whether
+    its case text is the shipped case's (``case_match``: same, differs or unchecked).
+    """
 
     name: str
     status: str
@@ -79,11 +86,26 @@ class FeaResult:
     summary: dict[str, Any] = field(default_factory=dict)
     wall_s: float = 0.0
     origin: str = ""
+    provenance: str = ""
+    case_match: str | None = None
+    case_check: str = ""
 
     @property
     def available(self) -> bool:
-        """Converged and read (a failed run's converged steps are used where noted)."""
+        """Converged and read (a failed run's converged steps are used where noted); a given
+        result with converged steps (a partial one's are used, and the page says so)."""
+        if self.status == GIVEN:
+            return bool(self.summary.get("steps"))
         return self.status in ("ran", "cached") and bool(self.summary)
+
+    @property
+    def given(self) -> bool:
+        return self.status == GIVEN
+
+    @property
+    def partial(self) -> bool:
+        """Converged steps, but the run did not converge (failed, stopped or killed)."""
+        return bool(self.summary.get("steps")) and not self.summary.get("converged", False)
 
     @property
     def last_pressure_kpa(self) -> float | None:
@@ -91,11 +113,17 @@ class FeaResult:
         return step_pressure_kpa(steps[-1]) if steps else None
 
     def as_dict(self) -> dict[str, Any]:
-        return {"name": self.name, "status": self.status, "reason": self.reason,
-                "case": self.case_path, "case_sha256": self.case_sha256,
-                "result_dir": None if self.out_dir is None else str(self.out_dir),
-                "converged": self.summary.get("converged"), "dofs": self.summary.get("dofs"),
-                "wall_s": self.wall_s, "origin": self.origin}
+        out = {"name": self.name, "status": self.status, "reason": self.reason,
+               "case": self.case_path, "case_sha256": self.case_sha256,
+               "result_dir": None if self.out_dir is None else str(self.out_dir),
+               "converged": self.summary.get("converged"), "dofs": self.summary.get("dofs"),
+               "wall_s": self.wall_s, "origin": self.origin}
+        if self.given:
+            out.update({"provenance": self.provenance, "case_match": self.case_match,
+                        "case_check": self.case_check, "partial": self.partial,
+                        "run_status": self.summary.get("status"),
+                        "steps": len(self.summary.get("steps") or [])})
+        return out
 
 
 def sha256_file(path: Path) -> str:
@@ -266,6 +294,133 @@ def run_or_load(case: CaseInput, cache_dir: Path, progress: Callable | None = No
     return base
 
 
+# -- results given by the user (pasoro report --fea-results) -------------------------------
+
+#: What ``--fea-results`` expects, for its error messages.
+GIVEN_EXPECTED = ("a folder holding 'pasoro fea run CASE.toml --out D' output folders "
+                  "(D/summary.json) or such summary JSON files")
+
+
+def given_results(dirs: Sequence[str | Path], names: Sequence[str] = CASE_NAMES,
+                  cases_dir: Path = CASES_DIR, flag: str = "--fea-results"
+                  ) -> dict[str, FeaResult]:
+    """The ``pasoro fea run`` results under ``dirs``, by case name: each run summary found
+    (:func:`validation.fea_results.run_summaries`) whose recorded ``case`` path has one of
+    ``names`` as its file name stem, as a ``given`` result (:func:`given_result`).
+
+    ``ValueError`` naming ``flag`` when a folder does not exist, holds no run summary of one
+    of ``names``, holds steps that are not objects, or when two results name the same case.
+    Summaries of other cases are passed over.
+    """
+    from validation import fea_results
+
+    found: dict[str, FeaResult] = {}
+    for value in dirs:
+        root = Path(value)
+        head = f"{flag} = {str(value)!r} is not allowed"
+        if not root.exists():
+            raise ValueError(f"{head}: no such directory; expected {GIVEN_EXPECTED}")
+        if not root.is_dir():
+            raise ValueError(f"{head}: not a directory; expected {GIVEN_EXPECTED} (give the "
+                             "folder that holds the summary)")
+        summaries = fea_results.run_summaries(root)
+        matched = [s for s in summaries if s.case_name in names]
+        if not matched:
+            other = sorted({s.case_name or "(no case recorded)" for s in summaries})
+            seen = (f"only run summaries of other cases ({', '.join(other)})" if other
+                    else "no run summary (a JSON object with a 'steps' list)")
+            raise ValueError(f"{head}: {seen} in it; expected {GIVEN_EXPECTED}, of one of "
+                             f"the report's cases ({', '.join(names)})")
+        for s in matched:
+            steps = s.data.get("steps")
+            if not isinstance(steps, list) or not all(isinstance(t, dict) for t in steps):
+                raise ValueError(f"{head}: {s.path}: 'steps' is not a list of step objects; "
+                                 f"expected {GIVEN_EXPECTED}")
+            name = str(s.case_name)
+            if name in found:
+                raise ValueError(f"{head}: two results of {name}: {found[name].provenance} "
+                                 f"and {s.folder}; give only the folder of the one to use")
+            found[name] = given_result(s, cases_dir)
+    return found
+
+
+def given_result(found: Any, cases_dir: Path = CASES_DIR) -> FeaResult:
+    """A found run summary (:class:`validation.fea_results.FoundJson`) as a ``given`` result:
+    its folder is the provenance, its converged steps the data (a stopped or failed run's
+    too, stated in ``reason``), and its case checked against the shipped one
+    (:func:`case_check`)."""
+    data = found.data
+    name = str(found.case_name)
+    steps = data.get("steps") or []
+    match, check, sha = case_check(data, cases_dir / f"{name}.toml", found.folder)
+    run_status = data.get("status") or ("converged" if data.get("converged") else "?")
+    reasons = []
+    if not steps:
+        reasons.append(f"the given result has no converged step (run status {run_status!r})")
+    elif not data.get("converged", False):
+        last = step_pressure_kpa(steps[-1])
+        reasons.append(f"partial: run status {run_status!r} "
+                       f"({data.get('message', 'no message')}); its {len(steps)} converged "
+                       f"steps, to {last:.3g} kPa, are used")
+    reasons.append(check)
+    try:
+        wall = float(data.get("wall_s") or 0.0)
+    except (TypeError, ValueError):
+        wall = 0.0
+    return FeaResult(name, GIVEN, "; ".join(reasons), case_path=str(data.get("case")),
+                     case_sha256=sha, out_dir=found.folder, summary=data, wall_s=wall,
+                     origin="given (--fea-results)", provenance=str(found.folder),
+                     case_match=match, case_check=check)
+
+
+def case_check(data: dict, shipped: Path, folder: Path | None = None
+               ) -> tuple[str, str, str | None]:
+    """(match, sentence, recorded sha256) of a summary's case against the shipped case file.
+
+    match ``same`` or ``differs``: the summary records the case's sha256 (``case_sha256``)
+    or text (``case_text``). ``pasoro fea run``'s summary.json records neither, only the
+    ``case`` path: when that path is found (absolute, or relative to the working folder,
+    the result folder's parent or the repository) and is another file than the shipped one
+    whose text differs from it today, ``differs``; else ``unchecked`` (taken as given).
+    """
+    recorded = data.get("case_sha256")
+    recorded = recorded.lower() if isinstance(recorded, str) and recorded else None
+    if recorded is None and isinstance(data.get("case_text"), str):
+        recorded = hashlib.sha256(data["case_text"].encode()).hexdigest()
+    if not shipped.is_file():
+        return ("unchecked", f"taken as given: no shipped {shipped.name} to compare its case "
+                "with", recorded)
+    want = sha256_file(shipped)
+    if recorded is not None:
+        if recorded == want:
+            return ("same", f"its recorded case text is the shipped {shipped.name}'s "
+                    f"(sha256 {want[:12]})", recorded)
+        return ("differs", f"CASE DIFFERS: its recorded case text (sha256 {recorded[:12]}) "
+                f"is not the shipped {shipped.name} ({want[:12]}): this is not the shipped "
+                "case's result", recorded)
+    note = ""
+    path = _recorded_case_file(data.get("case"), folder)
+    if path is not None and not path.samefile(shipped):
+        if sha256_file(path) != want:
+            return ("differs", f"CASE DIFFERS: its recorded case file {path} is not the "
+                    f"shipped {shipped.name} and its text differs from it: this is not the "
+                    "shipped case's result", None)
+        note = f"; its recorded case file {path} has the shipped text today"
+    return ("unchecked", "taken as given: the summary records no case hash or text, so "
+            f"its case is not checked against the shipped {shipped.name}" + note, None)
+
+
+def _recorded_case_file(case: Any, folder: Path | None) -> Path | None:
+    if not isinstance(case, str) or not case.strip():
+        return None
+    path = Path(case)
+    if path.is_absolute():
+        return path if path.is_file() else None
+    bases = [Path.cwd(), *([folder.parent] if folder is not None else []),
+             CASES_DIR.parents[1]]
+    return next((b / path for b in bases if (b / path).is_file()), None)
+
+
 def _jsonable(value: Any) -> Any:
     return json.loads(json.dumps(value, default=lambda v: v.tolist()
                                  if hasattr(v, "tolist") else str(v)))
@@ -376,7 +531,8 @@ def robot_attitudes(result: FeaResult) -> dict[str, np.ndarray]:
 
 
 def robot_reactions(result: FeaResult) -> dict[str, np.ndarray]:
-    """Per step: group pressures (kPa) and the platform's normal reaction force F1 (N)."""
+    """Per step: group pressures (kPa), the platform's normal reaction force F1 (N), its
+    alpha (deg) and whether a stage held it (``held``)."""
     rows = []
     for s in result.summary.get("steps", []):
         body = rigid_body_entry(s)
@@ -391,11 +547,12 @@ def robot_reactions(result: FeaResult) -> dict[str, np.ndarray]:
         normal = np.asarray(rot, dtype=float)[:, 2] if rot is not None and f.size == 3 else None
         f1 = abs(float(f @ normal)) if normal is not None else float(np.linalg.norm(f))
         rows.append([*group_pressures_kpa(s), f1,
-                     float(body.get("alpha_deg", float("nan")))])
+                     float(body.get("alpha_deg", float("nan"))), bool(body.get("held"))])
     if not rows:
         raise ValueError("the result has no converged steps")
-    a = np.array(rows)
-    return {"pressures_kpa": a[:, :3], "force_n": a[:, 3], "alpha_deg": a[:, 4]}
+    a = np.array(rows, dtype=float)
+    return {"pressures_kpa": a[:, :3], "force_n": a[:, 3], "alpha_deg": a[:, 4],
+            "held": a[:, 5] > 0.5}
 
 
 def hold_sweep_points(result: FeaResult, hold_kpa: tuple[float, ...], held: int = 1,
@@ -414,29 +571,39 @@ def hold_sweep_points(result: FeaResult, hold_kpa: tuple[float, ...], held: int 
 def blocked_force_points(result: FeaResult, alphas_deg: tuple[float, ...],
                          tol_deg: float = 1.0, tol_kpa: float = 1e-6) -> dict[tuple, tuple]:
     """(fixture alpha, swept group, held groups) -> (increment kPa, F1 N) of a blocked-force
-    result whose stages raise one group after the other (the shipped case's order).
+    result: stages that hold ``platform_moving`` (``hold``) and raise one group after the
+    other (the shipped case's order).
 
-    At each fixture angle the increments are the pressures above that angle's lowest, the
-    force is F1 less the base state's; a step belongs to group g's sweep when the groups
-    before g are at the top increment and the ones after it at zero.
+    A hold's base is the free step before it (the robot bent by group 1, Sec. V-C); its alpha
+    is the fixture's. The increments are the pressures above the base's and the force is F1
+    less the base's. A step belongs to group g's sweep when the groups before g are at the top
+    increment and the ones after it at zero; the way back (falling increments) is in none.
     """
     r = robot_reactions(result)
+    held = r["held"]
     out: dict[tuple, tuple] = {}
-    for alpha in alphas_deg:
-        on = np.abs(r["alpha_deg"] - alpha) <= tol_deg
-        if not on.any():
+    starts = [k for k in range(1, held.size) if held[k] and not held[k - 1]]
+    for first in starts:
+        base = first - 1
+        fixture = alphas_deg[int(np.argmin(np.abs(np.asarray(alphas_deg)
+                                                  - r["alpha_deg"][base])))]
+        if abs(fixture - r["alpha_deg"][base]) > tol_deg:
             continue
-        inc = r["pressures_kpa"][on] - r["pressures_kpa"][on].min(axis=0)
-        force = r["force_n"][on]
-        base_force = force[np.argmin(inc.sum(axis=1))]
+        end = first
+        while end < held.size and held[end]:
+            end += 1
+        inc = r["pressures_kpa"][first:end] - r["pressures_kpa"][base]
+        total = inc.sum(axis=1)
+        falls = np.flatnonzero(np.diff(total) < -tol_kpa)
+        inc = inc[: falls[0] + 1] if falls.size else inc
+        force = r["force_n"][first : first + len(inc)] - r["force_n"][base]
         top = float(inc.max())
         for k in range(len(inc)):
             for g in (1, 2, 3):
-                before = inc[k, : g - 1]
-                after = inc[k, g:]
+                before, after = inc[k, : g - 1], inc[k, g:]
                 if np.all(np.abs(before - top) <= tol_kpa) and np.all(after <= tol_kpa):
-                    key = (alpha, g, tuple(range(1, g)))
+                    key = (fixture, g, tuple(range(1, g)))
                     x, y = out.get(key, (np.zeros(0), np.zeros(0)))
                     # no break: the end of one group's sweep starts the next group's
-                    out[key] = (np.r_[x, inc[k, g - 1]], np.r_[y, force[k] - base_force])
+                    out[key] = (np.r_[x, inc[k, g - 1]], np.r_[y, force[k]])
     return out

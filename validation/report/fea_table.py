@@ -62,14 +62,16 @@ class FeaTable:
     rows: list[list[float]] = field(default_factory=list)
     cases: list[str] = field(default_factory=list)
     rest_length_mm: float | None = None
+    given: list[str] = field(default_factory=list)  # "case (folder)" of --fea-results
 
     @property
     def pressures_kpa(self) -> np.ndarray:
         return np.array([r[:3] for r in self.rows]).reshape(-1, 3)
 
     def provenance(self) -> str:
+        given = f"; given by --fea-results: {', '.join(self.given)}" if self.given else ""
         return (f"robot FEA ({', '.join(self.cases)}): {len(self.rows)} rows, platform_moving "
-                "alpha and theta, L of the arc through its reference point")
+                f"alpha and theta, L of the arc through its reference point{given}")
 
 
 def fea_table(fea: dict[str, Any]) -> FeaTable | None:
@@ -84,6 +86,8 @@ def fea_table(fea: dict[str, Any]) -> FeaTable | None:
         if not rows:
             continue
         table.cases.append(name)
+        if getattr(result, "given", False):
+            table.given.append(f"{name} ({result.provenance})")
         for row in rows:
             if not any(np.all(np.abs(np.subtract(row[:3], r[:3])) <= SAME_KPA)
                        for r in table.rows):

@@ -120,11 +120,19 @@ def render_page(report: dict, figures: dict[str, Path | None], path: Path) -> Pa
     for line in report["mode_notes"]:
         out.append(f'<p class="note">{_e(line)}</p>')
     out.append("<h2>Sources</h2>")
+    given = any(r.get("provenance") for r in report["fea"])  # a column for --fea-results
     rows = [[_td(r["name"]), _td(r["status"]), _td(r["origin"]), _td(r["reason"]),
-             _td(r["case"]), _td(r["dofs"], True), _td(r["wall_s"], True)]
+             _td(r["case"]), *([_td(r.get("provenance") or "")] if given else []),
+             _td(r["dofs"], True), _td(r["wall_s"], True)]
             for r in report["fea"]]
     out.append("<h3>FEA cases</h3>" + _table(
-        ["case", "status", "origin", "reason", "case file", "DOFs", "wall s"], rows))
+        ["case", "status", "origin", "reason", "case file",
+         *(["given result (folder)"] if given else []), "DOFs", "wall s"], rows))
+    for r in report["fea"]:
+        if r.get("case_match") == "differs":  # --fea-results of another case text
+            out.append(f'<p class="missing">{_e(r["name"])}: the given result in '
+                       f'{_e(r["provenance"])} is not of the shipped case: '
+                       f'{_e(r["case_check"])}</p>')
     law = report.get("fea_law")
     if law:
         out.append(

@@ -36,6 +36,7 @@ import numpy as np
 
 from model import chain
 from model.parameters import DEFAULT_PARAMETERS, KPA_PER_MPA
+from validation import fea_results
 from validation.verify.core import Check, Measurement, Skip
 
 #: Largest |alpha_FEA - alpha_model| (deg) counted as agreement of the two models.
@@ -167,18 +168,17 @@ def checks(results_dir: str | Path | None = None) -> list[Check]:
                 return solved_result(name)
             out += [_check(f"{name}.3d", None, q, source, "full") for q in ("alpha", "theta")]
         return out
-    files = sorted(Path(results_dir).rglob("*.json"))
     out = []
-    for path in files:
+    # the JSON objects under the folder (validation.fea_results, shared with pasoro report)
+    for found in fea_results.json_objects(results_dir):
         try:
-            data = json.loads(path.read_text(encoding="utf-8"))
-            summary = from_run_summary(data)
-            if summary is None and "steps" in data:
-                continue  # a run summary, but not of a robot case
-            name = str((summary or data).get("case") or path.stem)
-        except (json.JSONDecodeError, UnicodeDecodeError, AttributeError):
-            continue  # not a result file (other JSON in the results tree)
-        out += [_check(name, path), _check(name, path, "theta")]
+            summary = from_run_summary(found.data)
+        except AttributeError:
+            continue  # steps that are not objects: not a result file
+        if summary is None and found.is_run_summary:
+            continue  # a run summary, but not of a robot case
+        name = str((summary or found.data).get("case") or found.path.stem)
+        out += [_check(name, found.path), _check(name, found.path, "theta")]
     if not out:
         def none() -> Measurement:
             raise Skip(f"no robot result (*.json with pressures_kpa, alpha_deg, theta_deg) in "
