@@ -174,6 +174,15 @@ class NewtonSolver:
             self.solver = DirectSolver(self.kind, symmetric)
         return self.solver
 
+    def _breaks(self) -> list[float]:
+        """Load factors in (0, 1) that steps land on: the knots of the load paths (the ends
+        of a case's stages, ``fea.case_stages``) and the holds' ends."""
+        p, s = self.problem, self.system
+        paths = [ld.path for ld in p.loads] + [b.path for b in p.rigid_bodies]
+        ts = {t for path in paths if path is not None for t, _ in path}
+        ts.update(s.hold_breaks() if hasattr(s, "hold_breaks") else [])
+        return sorted(t for t in ts if 0.0 < t < 1.0)
+
     def _apply_holds(self, t: float, x: np.ndarray) -> bool:
         """Hold or release rigid bodies at load factor t (``RigidSystem.hold``); a changed
         prescribed set needs a new linear solver (its pattern) and new constraint blocks."""
@@ -507,14 +516,14 @@ class NewtonSolver:
         stabilizing = False  # once a step needed stabilization, the next ones start with it
         stabilized = polished = 0
         self._report(0.0, f"{s.n} DOFs")
-        breaks = s.hold_breaks() if hasattr(s, "hold_breaks") else []
+        breaks = self._breaks()
         self._apply_holds(0.0, x)
         try:
             while t < 1.0 - 1e-12:
                 t_new = min(1.0, t + dt)
                 if 1.0 - t_new < 1e-9:
                     t_new = 1.0
-                # a hold begins or ends exactly at a converged state
+                # every stage ends (and a hold begins) exactly at a converged state
                 t_new = min([t_new, *(b for b in breaks if b > t + 1e-12)])
                 if stabilizing:
                     out = self._stabilized_step(x, t, t_new)

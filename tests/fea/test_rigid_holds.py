@@ -106,3 +106,12 @@ def test_a_stage_may_hold_only_a_free_body():
         check_stages(load, ["posed", "top"], ["top"])
     assert err.value.loc == ("load", "stage", 0, "hold", 0)
     assert "of mode 'free'" in err.value.why
+
+
+def test_steps_land_on_every_stage_end():
+    """A pressure path with knots at 0.3 and 0.5 (two stage ends) and 1/4 steps: both ends
+    are converged steps (a stage's end state is a result the user asked for)."""
+    path = ((0.0, 0.0), (0.3, 0.5), (0.5, 0.5), (1.0, 1.0))
+    steps = _steps([], [Pressure("x0", 0.002, path)], steps=4)
+    assert {0.3, 0.5} <= set(steps)
+    assert steps[0.5].pressures_mpa["x0"] == pytest.approx(0.001, rel=1e-12)

@@ -201,6 +201,30 @@ def test_blocked_force_steps_become_increment_series():
     assert not fea_source.blocked_force_points(res, (45.0,), tol_deg=1.0)
 
 
+def test_the_force_figure_starts_each_fea_series_where_it_starts():
+    """The first group's sweep starts at the free bend (0, 0); a later group's starts at the
+    force the earlier groups' +25 kPa already make, not at 0."""
+    from validation.report.build import force_quantities
+
+    k = 0.68
+
+    def step(p, held=True):
+        return _robot_step(p, 15.0, force_n=(0.0, 0.0, k * (sum(p) - 10.0)
+                                              / math.cos(math.radians(15.0))), held=held)
+
+    steps = [step((10.0, 0.0, 0.0), held=False), step((22.5, 0.0, 0.0)),
+             step((35.0, 0.0, 0.0)), step((35.0, 12.5, 0.0)), step((35.0, 25.0, 0.0))]
+    res = fea_source.FeaResult("robot_blocked_force", "ran", summary={"steps": steps})
+    (q15, _q30) = force_quantities({"robot_blocked_force": res}, None, [])
+    fea = {c.series: c for c in q15.curves if c.source == "fea"}
+    one = fea["bent by group 1, +group 1"]
+    np.testing.assert_allclose(one.x, [0.0, 12.5, 25.0])
+    np.testing.assert_allclose(one.y, [0.0, k * 12.5, k * 25.0], rtol=1e-12, atol=1e-12)
+    two = fea["+group 2, group 1 held at +25 kPa"]
+    np.testing.assert_allclose(two.x, [0.0, 12.5, 25.0])
+    np.testing.assert_allclose(two.y, [k * 25.0, k * 37.5, k * 50.0], rtol=1e-12)
+
+
 def test_model_force_of_a_held_group_adds_its_share():
     from model.parameters import DEFAULT_PARAMETERS as P
 

@@ -365,9 +365,11 @@ def force_quantities(fea: dict, law_fea: Any, rig_runs: list) -> list[Quantity]:
             for (_, g, held), (x, f) in found.items():
                 series = names.get((g, held), f"+group {g}")
                 label = _fea_label(r, "robot_blocked_force")
-                q.add(Curve("fea", f"{label}, {series}", np.r_[0.0, x],
-                            np.r_[0.0, f], _fea_provenance(r, "platform_moving reaction along "
-                                                           "its normal, less the base state's"),
+                if not held:  # the base state (the free bend) starts the first group's sweep
+                    x, f = np.r_[0.0, x], np.r_[0.0, f]
+                q.add(Curve("fea", f"{label}, {series}", x, f,
+                            _fea_provenance(r, "platform_moving reaction along its normal, "
+                                            "less the base state's"),
                             series=series, kind="points"))
             _note_given(q, r)
             if not found:
