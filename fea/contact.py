@@ -54,11 +54,13 @@ class Contact:
     search_gap_mm: pairs are found across reference gaps up to this (mm).
     penalty_n_per_mm3: k; None: ``100 mu / search_gap_mm`` (mu = 2 C10 of the softest
         material): 1 % of the gap per mu of contact pressure.
+    softening_mm: the clearance at which the pressure starts (``pressure_law``); 0: hard.
     """
 
     boundary: str | None = None
     search_gap_mm: float = 2.0
     penalty_n_per_mm3: float | None = None
+    softening_mm: float = 0.0
 
 
 def _facet_normals(mesh: skfem.Mesh, facets: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -246,6 +248,25 @@ def gap_and_gradient(x: np.ndarray, xi: np.ndarray) -> tuple[np.ndarray, np.ndar
     return g, dg
 
 
+def pressure_law(g: np.ndarray, softening: np.ndarray | float
+                 ) -> tuple[np.ndarray, np.ndarray]:
+    """(dPi/dg, d2Pi/dg2) per unit k A of the contact energy: the penalty's -p(g).
+
+    softening s = 0: p = -k g for g < 0 (hard penalty). s > 0 (softened, as Abaqus' softened
+    pressure-overclosure): p rises from 0 at the clearance g = s as k (s - g)^2 / (4 s) and
+    joins -k g at g = -s with the same slope, so p is C1 and Newton does not chatter as
+    pairs touch and part.
+    """
+    s = np.broadcast_to(np.asarray(softening, dtype=float), g.shape)
+    de = np.where(g < 0.0, g, 0.0)
+    d2e = np.where(g < 0.0, 1.0, 0.0)
+    soft = (s > 0.0) & (np.abs(g) < s)
+    ss = np.where(soft, s, 1.0)
+    de = np.where(soft, -((ss - g) ** 2) / (4.0 * ss), de)
+    d2e = np.where(soft, (ss - g) / (2.0 * ss), d2e)
+    return de, d2e
+
+
 class ContactTerms:
     """The pairs of one or more ``Contact`` and their residual and tangent (module doc)."""
 
@@ -271,13 +292,18 @@ class ContactTerms:
             elif not (np.isfinite(k_pen) and k_pen > 0.0):
                 raise ValueError(f"{f}.penalty_n_per_mm3 = {k_pen!r} is not allowed: a "
                                  "positive number (N/mm^3) or None")
+            if not (np.isfinite(ct.softening_mm) and 0.0 <= ct.softening_mm
+                    < ct.search_gap_mm):
+                raise ValueError(f"{f}.softening_mm = {ct.softening_mm!r} is not allowed: "
+                                 f"0 <= softening_mm < search_gap_mm ({ct.search_gap_mm})")
             facets = surface_facets(mesh, region.boundaries, ct.boundary)
             s, m, w, area = find_pairs(mesh, facets, ct.search_gap_mm, xyz)
-            parts.append((s, m, w, area * k_pen))
+            parts.append((s, m, w, area * k_pen, np.full(s.size, ct.softening_mm)))
         self.slave = np.concatenate([p[0] for p in parts])
         self.master = np.concatenate([p[1] for p in parts])  # (n, 6) P2 facet nodes
         self.xi = np.concatenate([p[2] for p in parts])  # (n, 2) master points
         self.stiffness = np.concatenate([p[3] for p in parts])  # k A_s (N/mm)
+        self.softening = np.concatenate([p[4] for p in parts])  # (mm) per pair
         self.nodes = np.column_stack([self.slave, self.master])  # (n, 7) pattern nodes
         self.n_pairs = self.slave.size
         d = self.dim
@@ -295,8 +321,9 @@ class ContactTerms:
         largest penetration (mm) and the total normal contact force (N))."""
         x = self.x0 + u[self.dofs].reshape(self.x0.shape)
         g, dg = gap_and_gradient(x, self.xi)
-        active = g < 0.0
-        force = np.where(active, self.stiffness * g, 0.0)  # k A g <= 0: dPi/dg
+        de, d2e = pressure_law(g, self.softening)
+        active = de != 0.0
+        force = self.stiffness * de  # dPi/dg <= 0
         r = (force[:, None, None] * dg).reshape(self.n_pairs, -1)
         r_u = np.bincount(self.dofs.ravel(), r.ravel(), minlength=self.n_u)
         state = {"active_pairs": int(active.sum()), "pairs": int(self.n_pairs),
@@ -321,5 +348,6 @@ class ContactTerms:
             d2g = 0.5 * (d2g + d2g.transpose(0, 2, 1))
             dga = dg[idx].reshape(idx.size, -1)
             K[idx] = self.stiffness[idx, None, None] * (
-                dga[:, :, None] * dga[:, None, :] + g[idx, None, None] * d2g)
+                d2e[idx, None, None] * dga[:, :, None] * dga[:, None, :]
+                + de[idx, None, None] * d2g)
         return r_u, K.reshape(n, 7, d, 7, d), state

@@ -6,7 +6,7 @@ import pytest
 import skfem
 from scipy.optimize import brentq
 
-from fea.contact import Contact, ContactTerms, gap_and_gradient, p2_shape
+from fea.contact import Contact, ContactTerms, gap_and_gradient, p2_shape, pressure_law
 from fea.job import Job
 from fea.materials import YeohMaterial
 from fea.problem import Fixed, Problem, Region
@@ -67,9 +67,9 @@ def test_the_p2_shape_functions_interpolate_and_differentiate():
         np.testing.assert_allclose(p2_shape(pts)[1][:, :, k], fd, atol=1e-8)
 
 
-def _terms(region, k=5.0):
+def _terms(region, k=5.0, softening=0.0):
     basis = skfem.CellBasis(region.mesh, skfem.ElementVector(skfem.ElementTetP2()), intorder=2)
-    return ContactTerms(region, [Contact(None, 0.5, k)], basis, 0.022), basis
+    return ContactTerms(region, [Contact(None, 0.5, k, softening)], basis, 0.022), basis
 
 
 def test_the_facing_faces_pair_every_midside_node_at_the_reference_gap():
@@ -83,9 +83,10 @@ def test_the_facing_faces_pair_every_midside_node_at_the_reference_gap():
     np.testing.assert_allclose(terms.stiffness.sum(), 5.0 * 1.0, rtol=1e-12)
 
 
-def test_the_tangent_matches_finite_differences_of_the_residual():
+@pytest.mark.parametrize("softening", [0.0, 0.05])
+def test_the_tangent_matches_finite_differences_of_the_residual(softening):
     region = _two_blocks(n=2)
-    terms, basis = _terms(region)
+    terms, basis = _terms(region, softening=softening)
     rng = np.random.default_rng(0)
     x = basis.doflocs
     u = np.zeros(basis.N)
@@ -114,32 +115,49 @@ def _uniaxial_nominal_stress(lam: float, m: YeohMaterial) -> float:
     return 2.0 * (lam - lam**-2) * dw
 
 
-def test_stacked_blocks_in_contact_match_the_uniaxial_closed_form():
+@pytest.mark.parametrize("softening", [0.0, 0.004])
+def test_stacked_blocks_in_contact_match_the_uniaxial_closed_form(softening):
     """The upper block's top is pushed down by d > gap; symmetry planes and a sliding base
     keep both blocks homogeneous. Equilibrium: both at the stretch lam with
-    d = gap + 2 (1 - lam) + penetration, penetration = -P(lam) / k (the penalty law, force =
-    k * area * penetration over the 1 mm^2 face)."""
+    d = gap + 2 (1 - lam) - g and -P(lam) = k p(g) over the 1 mm^2 face (the penalty law,
+    ``pressure_law``; with softening 0.004 mm the 0.0015 mm overlap lies in its soft part)."""
     k, d = 5.0, 0.3
     region = _two_blocks(n=2)
     constraints = [Fixed("z0", (2,)), Fixed("x0", (0,)), Fixed("y0", (1,)),
                    Fixed("z1", (2,), -d)]
     problem = Problem(region, {"*": MATERIAL}, constraints,
-                      contacts=[Contact(None, 0.5, k)])
+                      contacts=[Contact(None, 0.5, k, softening)])
     sol = solve(problem, Job(steps=6))
     assert sol.converged, sol.message
     last = sol.steps[-1]
-    lam = brentq(lambda s: GAP + 2 * (1 - s) - _uniaxial_nominal_stress(s, MATERIAL) / k - d,
-                 0.5, 1.0)
+
+    def gap(lam):  # the gap at which the contact pressure balances P(lam)
+        return brentq(lambda g: -k * pressure_law(np.array([g]), softening)[0][0]
+                      + _uniaxial_nominal_stress(lam, MATERIAL), -1.0, softening or 1e-12)
+
+    lam = brentq(lambda s: GAP + 2 * (1 - s) - gap(s) - d, 0.5, 0.99)
     force = -_uniaxial_nominal_stress(lam, MATERIAL)  # compressive: P < 0
     state = last.extra["contact"]
     assert state["normal_force_n"] == pytest.approx(force, rel=1e-6)
-    assert state["max_penetration_mm"] == pytest.approx(force / k, rel=1e-5)
+    assert state["max_penetration_mm"] == pytest.approx(max(0.0, -gap(lam)), rel=1e-5)
     # the lower block's top has moved down by 1 - lam
     x = sol.basis_u.doflocs
     top_lo = np.flatnonzero((np.abs(x[2] - 1.0) < 1e-9) & (np.arange(x.shape[1]) % 3 == 2))
     np.testing.assert_allclose(last.u[top_lo], -(1.0 - lam), rtol=1e-6)
     # the base carries the same force (its support pushes up, +z)
     assert last.reactions["z0"][2] == pytest.approx(force, rel=1e-6)
+
+
+def test_the_softened_law_is_c1_and_its_derivative_is_exact():
+    s = 0.01
+    g = np.linspace(-0.03, 0.03, 601)
+    de, d2e = pressure_law(g, s)
+    np.testing.assert_allclose(de[g <= -s], g[g <= -s])  # the hard law beyond -s
+    assert np.all(de[g >= s] == 0.0) and np.all(de <= 0.0)
+    h = 1e-7
+    fd = (pressure_law(g + h, s)[0] - pressure_law(g - h, s)[0]) / (2 * h)
+    # also across the joins at -s and s (d2e has a kink there: O(h / s) in the difference)
+    np.testing.assert_allclose(d2e, fd, atol=1e-5)
 
 
 def test_no_contact_before_the_gap_closes():
@@ -157,6 +175,7 @@ def test_no_contact_before_the_gap_closes():
     (Contact("nope"), "contacts[0].boundary = 'nope' is not allowed"),
     (Contact(None, 0.0), "contacts[0].search_gap_mm = 0.0 is not allowed"),
     (Contact(None, 1.0, -2.0), "contacts[0].penalty_n_per_mm3 = -2.0 is not allowed"),
+    (Contact(None, 1.0, None, 1.0), "contacts[0].softening_mm = 1.0 is not allowed"),
 ])
 def test_bad_contacts_are_rejected_naming_the_field(contact, message):
     problem = Problem(_two_blocks(n=1), {"*": MATERIAL}, [Fixed("z0", (0, 1, 2))],
@@ -181,7 +200,7 @@ def test_the_case_table_names_its_bad_key():
 
     from fea.case_contact import ContactSpec
 
-    assert ContactSpec(boundary="cavity_*").to_core() == Contact("cavity_*", 2.0, None)
+    assert ContactSpec(boundary="cavity_*").to_core() == Contact("cavity_*", 2.0, None, 0.0)
     assert ContactSpec(boundary="exterior").to_core().boundary is None
     with pytest.raises(ValidationError, match="search_gap_mm"):
         ContactSpec(boundary="cavity_*", search_gap_mm=0.0)

@@ -4,6 +4,7 @@ form, an analytic area-weighted mean, a round trip of the fixture attitude, the 
 from __future__ import annotations
 
 import math
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -231,3 +232,18 @@ def test_model_force_of_a_held_group_adds_its_share():
     f = model_source.blocked_force(P, 30.0, (1,), (2,), held=(1,))
     per_kpa = math.pi * P.fae_diameter_mm**2 / 4 * math.cos(math.radians(30)) / 1000.0
     np.testing.assert_allclose(f["force_n"], per_kpa * (25.0 + f["increment_kpa"]), rtol=1e-12)
+
+
+def test_simulated_rig_that_does_not_start_is_named_with_its_kept_log(tmp_path, monkeypatch):
+    from hardware.simulator import process
+    from model.parameters import DEFAULT_PARAMETERS
+
+    monkeypatch.setattr(process, "serve_command", lambda spec: [
+        sys.executable, "-c", "import sys; sys.exit('bad response table')"])
+    with pytest.raises(RuntimeError) as err:
+        rig_source.simulated_runs(tmp_path, DEFAULT_PARAMETERS)
+    log = tmp_path / "simulator-stderr.log"
+    assert str(err.value).startswith("the report's simulated rig (python -m ")
+    assert "exited with code 1" in str(err.value)
+    assert str(err.value).endswith(f"it printed last: bad response table (log: {log})")
+    assert not list(tmp_path.glob("runs-*.done"))  # a failed run is not cached as done

@@ -265,3 +265,22 @@ def test_material_checks_see_wrong_or_unstable_coefficients(monkeypatch):
     monkeypatch.setattr(fea_adapter, "refit_shipped_curve", lambda _name: unstable)
     drucker = run_check(materials.drucker_check(name))
     assert drucker.status == "failed" and drucker.value < 0
+
+
+def test_rig_checks_name_a_simulator_that_does_not_start(monkeypatch):
+    """A simulator that exits at once is an error outcome naming it and what it printed."""
+    from hardware.simulator import process
+    from validation.verify import rig_loop
+
+    monkeypatch.setattr(process, "serve_command", lambda spec: [
+        sys.executable, "-c", "import sys; sys.exit('simulator: no pty on this machine')"])
+    rig_loop.step_run.cache_clear()
+    try:
+        outcome = run_check(rig_loop.pressures_check())
+    finally:
+        rig_loop.step_run.cache_clear()
+    assert outcome.status == "error"
+    assert "SimulatorStartError: the rig-loop checks' simulator (python -m " \
+        "hardware.simulator.serve, pid " in outcome.message
+    assert "exited with code 1" in outcome.message
+    assert "it printed last: simulator: no pty on this machine" in outcome.message

@@ -16,12 +16,7 @@ from __future__ import annotations
 
 import contextlib
 import hashlib
-import json
-import os
-import subprocess
-import sys
-import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -49,6 +44,9 @@ CALIBRATION_MAX_N = 20.0
 
 #: The note of the runs the report makes on the simulator.
 SIMULATED_NOTE = "pasoro report: simulated rig"
+#: How long the simulator may take to start, and to stop on SIGTERM (s).
+SIMULATOR_START_TIMEOUT_S = 60.0
+SIMULATOR_STOP_TIMEOUT_S = 10.0
 
 
 @dataclass
@@ -180,38 +178,21 @@ def write_model_table(path: Path, params: Any, step_kpa: float = 5.0,
     return f"model forward chain on a {step_kpa:g} kPa grid to {max_kpa:g} kPa ({len(rows)} rows)"
 
 
-@contextlib.contextmanager
 def _simulator(table: Path, work: Path, seed: int,
-               fixture_base_kpa: list[float] | None = None) -> Iterator[Path]:
-    """``python -m hardware.simulator.serve`` in its own process; yields the port file."""
-    port_file = work / "port.txt"
-    port_file.unlink(missing_ok=True)
-    log = open(work / "simulator-stderr.log", "a")  # noqa: SIM115 - closed below
-    spec = {"port_file": str(port_file), "seed": seed, "response_table": str(table)}
+               fixture_base_kpa: list[float] | None = None
+               ) -> contextlib.AbstractContextManager[Path]:
+    """``python -m hardware.simulator.serve`` in its own process; yields the port file.
+
+    Its stderr is appended to ``work``'s log (kept with the cache, named in failures)."""
+    from hardware.simulator.process import simulator_process
+
+    spec: dict = {"seed": seed, "response_table": str(table)}  # hardware.spec.SimulateSpec
     if fixture_base_kpa is not None:
         spec["fixture_base_kpa"] = fixture_base_kpa
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "hardware.simulator.serve",  # a hardware.spec.SimulateSpec
-         json.dumps(spec)],
-        stdout=subprocess.DEVNULL, stderr=log, env={**os.environ, "PYTHONUNBUFFERED": "1"})
-    try:
-        deadline = time.monotonic() + 60.0
-        while not (port_file.is_file() and port_file.read_text().strip()):
-            if proc.poll() is not None:
-                raise RuntimeError(f"the simulator exited with code {proc.returncode}; see "
-                                   f"{work / 'simulator-stderr.log'}")
-            if time.monotonic() > deadline:
-                raise RuntimeError("the simulator did not start within 60 s")
-            time.sleep(0.1)
-        yield port_file
-    finally:
-        proc.terminate()
-        try:
-            proc.wait(10)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait(5)
-        log.close()
+    return simulator_process(work / "port.txt", work / "simulator-stderr.log", spec,
+                             name="the report's simulated rig", keep_log=True,
+                             start_timeout_s=SIMULATOR_START_TIMEOUT_S,
+                             stop_timeout_s=SIMULATOR_STOP_TIMEOUT_S)
 
 
 def simulated_runs(work: Path, params: Any, progress: Callable | None = None,

@@ -9,15 +9,8 @@ what was commanded: pressures with the set-points, the attitude with the simulat
 
 from __future__ import annotations
 
-import contextlib
-import json
 import math
-import os
-import subprocess
-import sys
 import tempfile
-import time
-from collections.abc import Iterator
 from functools import cache
 from pathlib import Path
 
@@ -31,7 +24,9 @@ PRESSURE_TOLERANCE_KPA = 5 * PRESSURE_NOISE_KPA
 #: attitude filter's lag inside the settled window (docs/verification.md has the measured
 #: spread under load).
 ALPHA_TOLERANCE_DEG = 2.0
+#: How long the simulator may take to start, and to stop on SIGTERM (s).
 START_TIMEOUT_S = 30.0
+STOP_TIMEOUT_S = 20.0
 
 
 #: The blocked-force check's fixture: group 1's base (kPa) and its increments' top (kPa).
@@ -42,52 +37,37 @@ FIXTURE_TOP_KPA = 25.0
 FORCE_TOLERANCE_N = 1.5
 
 
-@contextlib.contextmanager
-def _simulator(directory: Path, seed: int, fixture_base_kpa: list[float] | None = None
-               ) -> Iterator[Path]:
-    port_file = directory / "port.txt"
-    log = open(directory / "sim-stderr.log", "w")  # noqa: SIM115 (closed below)
-    spec = {"port_file": str(port_file), "seed": seed}  # a hardware.spec.SimulateSpec
+def _simulated_run(protocol: str, params, seed: int,
+                   fixture_base_kpa: list[float] | None = None, **options) -> dict:
+    """``protocol`` on the simulator in its own process, recorded in a temporary directory
+    (with the simulator's stderr); the runner's summary. ``options`` go to the runner."""
+    from hardware.plans.runner import run_protocol
+    from hardware.simulator.process import simulator_process
+
+    spec: dict = {"seed": seed}  # hardware.spec.SimulateSpec fields
     if fixture_base_kpa is not None:
         spec["fixture_base_kpa"] = fixture_base_kpa
-    spec = json.dumps(spec)
-    proc = subprocess.Popen([sys.executable, "-m", "hardware.simulator.serve", spec],
-                            stdout=subprocess.DEVNULL, stderr=log,
-                            env=dict(os.environ, PYTHONUNBUFFERED="1"))
-    try:
-        deadline = time.monotonic() + START_TIMEOUT_S
-        while not (port_file.exists() and port_file.read_text().strip()):
-            if proc.poll() is not None or time.monotonic() > deadline:
-                raise RuntimeError("simulator did not start: "
-                                   + (directory / "sim-stderr.log").read_text()[-500:])
-            time.sleep(0.02)
-        yield port_file
-    finally:
-        proc.terminate()
-        try:
-            proc.wait(timeout=20)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait(timeout=5)
-        log.close()
+    with tempfile.TemporaryDirectory(prefix=f"pasoro-verify-{protocol}-") as tmp:
+        directory = Path(tmp)
+        with simulator_process(directory / "port.txt", directory / "sim-stderr.log", spec,
+                               name="the rig-loop checks' simulator",
+                               start_timeout_s=START_TIMEOUT_S,
+                               stop_timeout_s=STOP_TIMEOUT_S) as port_file:
+            result = run_protocol(protocol, None, directory / "run.db", params,
+                                  port_file=port_file, progress=False, note="pasoro verify",
+                                  **options)
+    if result.get("exit_status") != "success":
+        raise RuntimeError(f"the simulated {protocol} run failed: {result.get('detail')}")
+    return result
 
 
 @cache
 def step_run(max_kpa: float = 20.0, dwell_s: float = 1.5, seed: int = 7) -> dict:
     """Run the ``step`` protocol (groups 1 and 3) on the simulator; the runner's summary."""
-    from hardware.plans import PlanParameters
-    from hardware.plans.runner import run_protocol
+    from hardware.plans import PlanParameters, build_plan
 
-    with tempfile.TemporaryDirectory(prefix="pasoro-verify-rig-") as tmp:
-        directory = Path(tmp)
-        with _simulator(directory, seed) as port_file:
-            params = PlanParameters(max_kpa=max_kpa, dwell_s=dwell_s, groups=(1, 3))
-            result = run_protocol("step", None, directory / "run.db", params,
-                                  port_file=port_file, progress=False, note="pasoro verify")
-    if result.get("exit_status") != "success":
-        raise RuntimeError(f"the simulated run failed: {result.get('detail')}")
-    from hardware.plans import build_plan
-
+    params = PlanParameters(max_kpa=max_kpa, dwell_s=dwell_s, groups=(1, 3))
+    result = _simulated_run("step", params, seed)
     result["targets_kpa"] = [list(p.targets_kpa) for p in build_plan("step", params)]
     return result
 
@@ -131,21 +111,13 @@ def fixture_run(seed: int = 7) -> dict:
     """The ``blocked-force`` protocol (increments on group 1 only) on the simulated fixture,
     with the simulated force sensors calibrated on known loads; the runner's summary."""
     from hardware.plans import PlanParameters
-    from hardware.plans.runner import run_protocol
     from validation.report.rig_source import simulated_force_calibration
 
     params = PlanParameters(max_kpa=FIXTURE_BASE_KPA + FIXTURE_TOP_KPA, step_kpa=5.0,
                             dwell_s=0.6, base_kpa=FIXTURE_BASE_KPA, base_group=1,
                             group_sets=((1,),), fixture_s=1.0)
-    with tempfile.TemporaryDirectory(prefix="pasoro-verify-fixture-") as tmp:
-        directory = Path(tmp)
-        with _simulator(directory, seed, [FIXTURE_BASE_KPA, 0.0, 0.0]) as port_file:
-            result = run_protocol("blocked-force", None, directory / "run.db", params,
-                                  port_file=port_file, progress=False, note="pasoro verify",
-                                  calibration=simulated_force_calibration())
-    if result.get("exit_status") != "success":
-        raise RuntimeError(f"the simulated run failed: {result.get('detail')}")
-    return result
+    return _simulated_run("blocked-force", params, seed, [FIXTURE_BASE_KPA, 0.0, 0.0],
+                          calibration=simulated_force_calibration())
 
 
 def blocked_force_check() -> Check:
