@@ -226,3 +226,25 @@ def test_cli_hands_the_given_results_to_the_report(tmp_path, monkeypatch, capsys
     assert run(argv) == 0  # without the flag: no given results, no fea_given key
     assert seen["opts"].given_fea is None and "fea_given" not in json.loads(
         capsys.readouterr().out)
+
+
+def test_case_equals_dir_names_the_case_of_an_edited_copy(tmp_path):
+    """A run of a scratch copy (its recorded case stem is not a report case) is given as
+    CASE=DIR; its recorded hash is then checked against the shipped CASE, and differs."""
+    import hashlib
+
+    folder = _run_folder(tmp_path / "r1c", case="scratch/r1c.toml",
+                         case_sha256=hashlib.sha256(b"an edited copy").hexdigest())
+    with pytest.raises(ValueError, match=r"only run summaries of other cases \(r1c\)"):
+        fea_source.given_results([folder])
+    given = fea_source.given_results([f"robot_one_group={folder}"])
+    r = given["robot_one_group"]
+    assert r.status == "given" and r.provenance == str(folder)
+    assert r.case_match == "differs" and "CASE DIFFERS" in r.case_check
+    with pytest.raises(ValueError, match=r"'robot_nine' is not one of the report's cases"):
+        fea_source.given_results([f"robot_nine={folder}"])
+    _run_folder(tmp_path / "two" / "a")
+    _run_folder(tmp_path / "two" / "b")
+    with pytest.raises(ValueError, match="2 run summaries in it; CASE=DIR takes a folder with "
+                                         "exactly one"):
+        fea_source.given_results([f"robot_one_group={tmp_path / 'two'}"])

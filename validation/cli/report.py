@@ -92,7 +92,9 @@ def register(top: argparse._SubParsersAction, common: argparse.ArgumentParser) -
                         "DIR (repeatable, or several after one flag) is searched recursively "
                         "for run summaries (pasoro fea run CASE.toml --out D writes "
                         "D/summary.json), each matched to a report case by the stem of its "
-                        "recorded case path (e.g. robot_one_group); a stopped or failed run's "
-                        "converged steps are used; shown as status 'given' with the folder")
+                        "recorded case path (e.g. robot_one_group), or named as CASE=DIR (a run "
+                        "of an edited copy: its case is checked against the shipped CASE); a "
+                        "stopped or failed run's converged steps are used; shown as status "
+                        "'given' with the folder")
     p.add_argument("--no-progress", action="store_true", help="no progress on stderr")
     p.set_defaults(handler=_handle)

@@ -306,7 +306,9 @@ def given_results(dirs: Sequence[str | Path], names: Sequence[str] = CASE_NAMES,
                   ) -> dict[str, FeaResult]:
     """The ``pasoro fea run`` results under ``dirs``, by case name: each run summary found
     (:func:`validation.fea_results.run_summaries`) whose recorded ``case`` path has one of
-    ``names`` as its file name stem, as a ``given`` result (:func:`given_result`).
+    ``names`` as its file name stem, as a ``given`` result (:func:`given_result`). A value
+    ``CASE=DIR`` names the case of DIR's one summary (a run of an edited copy of a shipped
+    case file); its case check then compares with the shipped CASE.
 
     ``ValueError`` naming ``flag`` when a folder does not exist, holds no run summary of one
     of ``names``, holds steps that are not objects, or when two results name the same case.
@@ -316,8 +318,12 @@ def given_results(dirs: Sequence[str | Path], names: Sequence[str] = CASE_NAMES,
 
     found: dict[str, FeaResult] = {}
     for value in dirs:
-        root = Path(value)
+        forced, _, path = str(value).partition("=") if "=" in str(value) else ("", "", value)
+        root = Path(path)
         head = f"{flag} = {str(value)!r} is not allowed"
+        if forced and forced not in names:
+            raise ValueError(f"{head}: {forced!r} is not one of the report's cases "
+                             f"({', '.join(names)}); give CASE=DIR or DIR")
         if not root.exists():
             raise ValueError(f"{head}: no such directory; expected {GIVEN_EXPECTED}")
         if not root.is_dir():
@@ -325,6 +331,11 @@ def given_results(dirs: Sequence[str | Path], names: Sequence[str] = CASE_NAMES,
                              "folder that holds the summary)")
         summaries = fea_results.run_summaries(root)
         matched = [s for s in summaries if s.case_name in names]
+        if forced:
+            if len(summaries) != 1:
+                raise ValueError(f"{head}: {len(summaries)} run summaries in it; CASE=DIR "
+                                 f"takes a folder with exactly one ({GIVEN_EXPECTED})")
+            matched = summaries
         if not matched:
             other = sorted({s.case_name or "(no case recorded)" for s in summaries})
             seen = (f"only run summaries of other cases ({', '.join(other)})" if other
@@ -336,21 +347,22 @@ def given_results(dirs: Sequence[str | Path], names: Sequence[str] = CASE_NAMES,
             if not isinstance(steps, list) or not all(isinstance(t, dict) for t in steps):
                 raise ValueError(f"{head}: {s.path}: 'steps' is not a list of step objects; "
                                  f"expected {GIVEN_EXPECTED}")
-            name = str(s.case_name)
+            name = forced or str(s.case_name)
             if name in found:
                 raise ValueError(f"{head}: two results of {name}: {found[name].provenance} "
                                  f"and {s.folder}; give only the folder of the one to use")
-            found[name] = given_result(s, cases_dir)
+            found[name] = given_result(s, cases_dir, name)
     return found
 
 
-def given_result(found: Any, cases_dir: Path = CASES_DIR) -> FeaResult:
-    """A found run summary (:class:`validation.fea_results.FoundJson`) as a ``given`` result:
-    its folder is the provenance, its converged steps the data (a stopped or failed run's
-    too, stated in ``reason``), and its case checked against the shipped one
-    (:func:`case_check`)."""
+def given_result(found: Any, cases_dir: Path = CASES_DIR, name: str | None = None
+                 ) -> FeaResult:
+    """A found run summary (:class:`validation.fea_results.FoundJson`) as a ``given`` result
+    of case ``name`` (default: its recorded case's stem): its folder is the provenance, its
+    converged steps the data (a stopped or failed run's too, stated in ``reason``), and its
+    case checked against the shipped one (:func:`case_check`)."""
     data = found.data
-    name = str(found.case_name)
+    name = name or str(found.case_name)
     steps = data.get("steps") or []
     match, check, sha = case_check(data, cases_dir / f"{name}.toml", found.folder)
     run_status = data.get("status") or ("converged" if data.get("converged") else "?")
