@@ -73,7 +73,7 @@ def register(top: argparse._SubParsersAction, common: argparse.ArgumentParser) -
             "read rig runs (or run a short protocol on the simulator, labelled 'simulated "
             "rig') and write DIR/index.html, DIR/report.json and DIR/figures/: FAE dL(P), "
             "platform alpha and theta (Fig. 19), blocked force at alpha 15 and 30 deg "
-            "(Figs. 21-24), with RMSE, max |difference| and %% of range per comparison. "
+            "(Figs. 21-24), with RMSE, max |difference| and % of range per comparison. "
             "Units: kPa, mm, deg, N."),
     )
     p.add_argument("--out", required=True, metavar="DIR", help="output folder (created)")
