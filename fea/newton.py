@@ -177,10 +177,10 @@ class NewtonSolver:
     def _breaks(self) -> list[float]:
         """Load factors in (0, 1) that steps land on: the knots of the load paths (the ends
         of a case's stages, ``fea.case_stages``) and the holds' ends."""
-        p, s = self.problem, self.system
+        p = self.problem
         paths = [ld.path for ld in p.loads] + [b.path for b in p.rigid_bodies]
         ts = {t for path in paths if path is not None for t, _ in path}
-        ts.update(s.hold_breaks() if hasattr(s, "hold_breaks") else [])
+        ts.update(t for b in p.rigid_bodies for hold in b.holds for t in hold)
         return sorted(t for t in ts if 0.0 < t < 1.0)
 
     def _apply_holds(self, t: float, x: np.ndarray) -> bool:

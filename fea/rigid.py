@@ -146,11 +146,6 @@ class RigidSystem:
             self.n, self.dirichlet.dofs, self.tied)
 
     # -- stage holds (RigidBody.holds) -----------------------------------------------------
-    def hold_breaks(self) -> list[float]:
-        """The load factors in (0, 1) where a hold begins or ends: steps must land on them."""
-        ts = {t for b in self.bodies for h in b.spec.holds for t in h}
-        return sorted(t for t in ts if 0.0 < t < 1.0)
-
     def hold(self, t: float, x: np.ndarray) -> bool:
         """Hold the bodies whose hold interval starts at or spans load factor t (going up) at
         their pose in x, release the others; True if the prescribed set changed."""
@@ -158,9 +153,9 @@ class RigidSystem:
                if any(t0 <= t + 1e-12 and t < t1 - 1e-12 for t0, t1 in b.spec.holds)}
         if now == set(self.held):
             return False
-        self.held = {b.spec.name: (self.held.get(b.spec.name)
-                                   if b.spec.name in self.held
-                                   else x[b.offset : b.offset + len(b.active)].copy())
+        # a body held already keeps the pose it was held at; a new one takes x's
+        self.held = {b.spec.name: self.held[b.spec.name] if b.spec.name in self.held
+                     else x[b.offset : b.offset + len(b.active)].copy()
                      for b in self.bodies if b.spec.name in now}
         self._set_dirichlet()
         self._target, self.data_size = None, self.pattern.nnz  # solver layout: set again
