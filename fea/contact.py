@@ -307,7 +307,7 @@ class ContactTerms:
         self.nodes = np.column_stack([self.slave, self.master])  # (n, 7) pattern nodes
         self.n_pairs = self.slave.size
         d = self.dim
-        self.dofs = (d * self.nodes[..., None] + np.arange(d)).reshape(self.n_pairs, -1)
+        self.dofs = (d * self.nodes[..., None] + np.arange(d)).reshape(self.n_pairs, 7 * d)
         self.x0 = xyz[self.nodes]  # (n, 7, 3)
         self.gap0 = gap_and_gradient(self.x0, self.xi)[0] if self.n_pairs else np.zeros(0)
 
@@ -317,24 +317,25 @@ class ContactTerms:
 
     def evaluate(self, u: np.ndarray, tangent: bool
                  ) -> tuple[np.ndarray, np.ndarray | None, dict[str, float]]:
-        """(r_u (n_u,), tangent values (n, 7, 3, 7, 3) or None, state: active pairs, the
-        largest penetration (mm) and the total normal contact force (N))."""
+        """(r_u (n_u,), tangent or None, state: active pairs, the largest penetration (mm)
+        and the total normal contact force (N)). The tangent is (the active pairs, their
+        (21, 21) blocks in the dofs order of ``dofs``): inactive pairs add nothing, and on
+        the robot a full (pairs, 21, 21) array would be 75 MB per iteration."""
         x = self.x0 + u[self.dofs].reshape(self.x0.shape)
         g, dg = gap_and_gradient(x, self.xi)
         de, d2e = pressure_law(g, self.softening)
         active = de != 0.0
         force = self.stiffness * de  # dPi/dg <= 0
-        r = (force[:, None, None] * dg).reshape(self.n_pairs, -1)
+        r = force[:, None, None] * dg  # (pairs, 7, 3): the order of ``dofs``
         r_u = np.bincount(self.dofs.ravel(), r.ravel(), minlength=self.n_u)
         state = {"active_pairs": int(active.sum()), "pairs": int(self.n_pairs),
                  "max_penetration_mm": float(max(0.0, -g.min())) if g.size else 0.0,
                  "normal_force_n": float(-force.sum())}
         if not tangent:
             return r_u, None, state
-        n, d = self.n_pairs, self.dim
-        size = 7 * d
-        K = np.zeros((n, size, size))
+        size = 7 * self.dim
         idx = np.flatnonzero(active)
+        K = np.zeros((idx.size, size, size))
         if idx.size:
             xa, xia = x[idx], self.xi[idx]
             h = FD_STEP * np.linalg.norm(xa[:, 2] - xa[:, 1], axis=1)
@@ -347,7 +348,7 @@ class ContactTerms:
                 d2g[:, :, j] = (gp - gm) / (2.0 * h[:, None])
             d2g = 0.5 * (d2g + d2g.transpose(0, 2, 1))
             dga = dg[idx].reshape(idx.size, -1)
-            K[idx] = self.stiffness[idx, None, None] * (
+            K = self.stiffness[idx, None, None] * (
                 d2e[idx, None, None] * dga[:, :, None] * dga[:, None, :]
                 + de[idx, None, None] * d2g)
-        return r_u, K.reshape(n, 7, d, 7, d), state
+        return r_u, (idx, K), state

@@ -98,7 +98,7 @@ class SparsePattern:
                    + np.arange(bs_c)[None, None, None, None, :])
             positions.append(pos.ravel())
             self.block_start.append(sum(q.size for q in positions[:-1]))
-            self.block_stride.append(pos[0].size)
+            self.block_stride.append(int(np.prod(pos.shape[1:])))  # also for 0 elements
         self.position = np.concatenate(positions)
 
     def positions(self, blocks: list[int], e0: int = 0, e1: int | None = None) -> np.ndarray:

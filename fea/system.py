@@ -523,9 +523,10 @@ class System:
             if wire_values is not None:
                 data += self.pattern.partial_data(self.embedded_positions, wire_values,
                                                   self.data_size)
-            if contact_values is not None:
-                data += self.pattern.partial_data(self.contact_positions, [contact_values],
-                                                  self.data_size)
+            if contact_values is not None:  # only the active pairs' blocks
+                idx, blocks = contact_values
+                pos = self.contact_positions.reshape(-1, self.contact.dofs.shape[1] ** 2)[idx]
+                np.add.at(data, pos.ravel(), blocks.ravel())
         return Evaluation(residual, data, bad.min_det_f, bad.worst, float(np.linalg.norm(f_ext)),
                           volumes, surface_data if self.keep_surface_data else None, f_ext,
                           max(t.max_det_f for t in parts), contact=contact_state)

@@ -93,13 +93,13 @@ def test_the_tangent_matches_finite_differences_of_the_residual(softening):
     upper = x[2] > 1.0 + GAP / 2
     u[2::3] = np.where(upper[2::3], -1.5 * GAP, 0.0)  # the upper block 0.05 mm into the lower
     u += 0.01 * rng.standard_normal(basis.N)  # and a rough, rotated contact surface
-    _r, K, state = terms.evaluate(u, True)
-    assert state["active_pairs"] >= 10
-    # dense tangent from the pair blocks
+    _r, (active, K), state = terms.evaluate(u, True)
+    assert state["active_pairs"] >= 10 and active.size == state["active_pairs"]
+    # dense tangent from the active pairs' blocks (the others add nothing)
     Kd = np.zeros((basis.N, basis.N))
     d = terms.dofs
-    for i in range(terms.n_pairs):
-        Kd[np.ix_(d[i], d[i])] += K[i].reshape(21, 21)
+    for i, block in zip(active, K, strict=True):
+        Kd[np.ix_(d[i], d[i])] += block
     h = 1e-7
     for j in np.unique(d)[::7]:
         e = np.zeros(basis.N)
@@ -148,6 +148,32 @@ def test_stacked_blocks_in_contact_match_the_uniaxial_closed_form(softening):
     assert last.reactions["z0"][2] == pytest.approx(force, rel=1e-6)
 
 
+def test_the_contact_blocks_land_alike_in_the_solver_layout():
+    """Without prescribed motion the tangent is assembled straight into the solver's upper
+    triangle (``System.reduce_output``); with pairs in contact that matrix equals the upper
+    triangle of the full tangent."""
+    import scipy.sparse as sp
+
+    from fea.system import System
+
+    region = _two_blocks(n=2)
+    problem = Problem(region, {"*": MATERIAL}, [Fixed("z0", (0, 1, 2))],
+                      contacts=[Contact(None, 0.5, 5.0, 0.01)])
+    system = System(problem)
+    x = np.zeros(system.n)
+    loc = system.basis_u.doflocs
+    x[2 : system.n_u : 3] = np.where(loc[2, 2::3] > 1.0 + GAP / 2, -1.5 * GAP, 0.0)
+    full = system.evaluate(x, 1.0, True)
+    assert full.contact["active_pairs"] >= 10
+    ff = system.pattern.block(system.free_map, system.free_map, upper=True)
+    want = sp.triu(ff.matrix(full.data))
+    system.reduce_output(ff.target(), ff.select.size)
+    reduced = system.evaluate(x, 1.0, True)
+    ff.direct = True
+    got = ff.matrix(reduced.data)
+    assert abs(got - want).max() <= 1e-12 * abs(want).max()
+
+
 def test_the_softened_law_is_c1_and_its_derivative_is_exact():
     s = 0.01
     g = np.linspace(-0.03, 0.03, 601)
@@ -158,6 +184,21 @@ def test_the_softened_law_is_c1_and_its_derivative_is_exact():
     fd = (pressure_law(g + h, s)[0] - pressure_law(g - h, s)[0]) / (2 * h)
     # also across the joins at -s and s (d2e has a kink there: O(h / s) in the difference)
     np.testing.assert_allclose(d2e, fd, atol=1e-5)
+
+
+def test_a_surface_without_facing_pairs_adds_nothing():
+    """One cube's exterior faces nothing within the search gap: no pairs, and the solve is
+    the plain one (the pattern takes an empty contact block)."""
+    from tests.fea._core_meshes import box_region
+
+    region = box_region(2)
+    constraints = [Fixed("z0", (0, 1, 2)), Fixed("z1", (2,), -0.1)]
+    plain = solve(Problem(region, {"*": MATERIAL}, constraints), Job(steps=1))
+    contact = solve(Problem(region, {"*": MATERIAL}, constraints,
+                            contacts=[Contact(None, 0.2)]), Job(steps=1))
+    assert plain.converged and contact.converged, contact.message
+    assert contact.steps[-1].extra["contact"]["pairs"] == 0
+    np.testing.assert_allclose(contact.steps[-1].u, plain.steps[-1].u, atol=1e-12)
 
 
 def test_no_contact_before_the_gap_closes():
