@@ -389,8 +389,8 @@ def case_check(data: dict, shipped: Path, folder: Path | None = None
                ) -> tuple[str, str, str | None]:
     """(match, sentence, recorded sha256) of a summary's case against the shipped case file.
 
-    match ``same`` or ``differs``: the summary records the case's sha256 (``case_sha256``)
-    or text (``case_text``). ``pasoro fea run``'s summary.json records neither, only the
+    match ``same`` or ``differs``: the summary records the case's sha256 (``case_sha256``,
+    which ``pasoro fea run`` writes) or text (``case_text``). Older summaries record only the
     ``case`` path: when that path is found (absolute, or relative to the working folder,
     the result folder's parent or the repository) and is another file than the shipped one
     whose text differs from it today, ``differs``; else ``unchecked`` (taken as given).
